@@ -1,0 +1,49 @@
+"""The direct engine: complete searches (Theorem 3.2), exact repeatability."""
+
+import pytest
+
+from trigrid_world import engine
+from trigrid_world.params import RunParams
+
+
+@pytest.mark.parametrize("map_name", ["paper_like", "corridors"])
+@pytest.mark.parametrize("robots,seed", [(1, 0), (3, 0), (3, 1), (7, 2), (12, 3)])
+def test_theorem_3_2_every_vertex_is_visited(map_name, robots, seed):
+    w = engine.run(RunParams(map=map_name, robots=robots, seed=seed))
+    s = w.summary()
+    assert s["complete"], s["end_reason"]
+    assert w.visited == w.vertices and len(w.vertices) > 100
+    assert sum(s["first_visits"]) == s["vertices"]
+    assert s["search_steps"] > 0 and s["consensus_steps"] > 0
+
+
+def test_same_seed_same_run_different_seed_different_run():
+    a = engine.run(RunParams(robots=4, seed=11))
+    b = engine.run(RunParams(robots=4, seed=11))
+    c = engine.run(RunParams(robots=4, seed=12))
+    assert a.trajectory == b.trajectory
+    assert a.summary() == b.summary()
+    assert a.trajectory != c.trajectory
+
+
+def test_shared_frames_debug_option_also_completes():
+    s = engine.run(RunParams(robots=3, seed=0, frames="shared")).summary()
+    assert s["complete"]
+
+
+def test_the_stop_rule_ends_a_search_without_the_world():
+    """Robots stop by eq. (5) on their own maps: after completion all of them agree to stop."""
+    world, robots = engine.build(RunParams(map="corridors", robots=3, seed=4))
+    while not world.done:
+        world.advance({i: robots[i].step(world.observation(i), world.inbox(i))
+                       for i in sorted(world.live)})
+    assert world.end_reason == "complete"
+    # keep stepping past completion: the robots learn from each other that nothing is left
+    world.done = False
+    for _ in range(20000):
+        replies = {i: robots[i].step(world.observation(i), world.inbox(i)) for i in world.live}
+        world.done = False
+        world.advance(replies)
+        if all(r.status.stopped for r in replies.values()):
+            break
+    assert all(r.status.stopped for r in replies.values())

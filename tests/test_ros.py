@@ -1,0 +1,107 @@
+"""The ROS path: world and agents as real nodes, in one process and as separate processes.
+
+Both must give exactly the run the direct engine gives for the same seed, and leave a bag that
+the independent `rosbags` library reads in full.
+"""
+
+import json
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+from conftest import TRIGRID
+from trigrid_agent.agent_node import AgentNode
+from trigrid_world import engine
+from trigrid_world.launcher import agent_parameters
+from trigrid_world.params import RunParams
+from trigrid_world.world_node import WorldNode
+
+
+def read_bag(path: Path) -> tuple[dict[str, int], list]:
+    """Every message of the bag decoded by rosbags; world states in order."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    counts: dict[str, int] = {}
+    states = []
+    with Reader(path) as reader:
+        types = {}
+        for c in reader.connections:
+            types.update(get_types_from_msg(c.msgdef.data, c.msgtype))
+        store.register(types)
+        for c in reader.connections:
+            assert c.digest == store.hash_rihs01(c.msgtype), c.topic
+        for conn, _t, raw in reader.messages():
+            msg = store.deserialize_cdr(raw, conn.msgtype)
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            if conn.topic == "/trigrid/world_state":
+                states.append(msg)
+    return counts, states
+
+
+def direct_positions(params: RunParams):
+    w = engine.run(params)
+    return w, [[w.trajectory[i][k] for i in w.robot_ids] for k in range(1, w.k + 1)]
+
+
+def check_against_direct(out: Path, params: RunParams, summary: dict) -> None:
+    world, positions = direct_positions(params)
+    want = world.summary()
+    for key in ("vertices", "consensus_steps", "search_steps", "complete", "path_lengths"):
+        assert summary[key] == want[key], key
+    counts, states = read_bag(out / "bag")
+    for i in world.robot_ids:
+        for topic in ("observation", "radio/inbox", "radio/outbox", "move", "state"):
+            assert counts.get(f"/robot_{i}/{topic}", 0) >= world.k, (i, topic)
+    assert counts["/trigrid/run_info"] == 1 and counts["/trigrid/summary"] == 1
+    assert [s.step for s in states] == list(range(1, world.k + 1))
+    for s, want_pos in zip(states, positions, strict=True):
+        got = [(p.x, p.y) for p in s.positions]
+        assert got == want_pos, f"step {s.step} differs from the direct engine"
+    assert states[-1].visited == states[-1].vertices == want["vertices"]
+
+
+@pytest.mark.parametrize("map_name,robots,seed", [("paper_like", 3, 0), ("corridors", 4, 5)])
+def test_in_process_run_completes_and_matches_direct_engine(ros_context, tmp_path, map_name,
+                                                            robots, seed):
+    params = RunParams(map=map_name, robots=robots, seed=seed)
+    world = WorldNode(params, tmp_path, context=ros_context)
+    resolved = world.params
+    agents = [AgentNode(i, context=ros_context, **agent_parameters(resolved))
+              for i in world.world.robot_ids]
+    executor = SingleThreadedExecutor(context=ros_context)
+    for n in (world, *agents):
+        executor.add_node(n)
+    try:
+        while not world.finished:
+            executor.spin_once(timeout_sec=0.1)
+        deadline = time.monotonic() + 10
+        while not all(a.finished for a in agents) and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        executor.shutdown()
+        for n in (world, *agents):
+            n.destroy_node()
+    assert world.error is None
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["complete"] and summary["bag"] == str(tmp_path / "bag")
+    assert world.world.visited == world.world.vertices
+    assert all(a.finished for a in agents), "agents are told the run is over"
+    check_against_direct(tmp_path, params, summary)
+
+
+def test_separate_processes_match_in_process_and_direct(tmp_path):
+    out = tmp_path / "run"
+    r = subprocess.run([str(TRIGRID), "run", "--map", "corridors", "--robots", "5",
+                        "--seed", "2", "--out", str(out), "--quiet"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"] and summary["robots"] == 5
+    for i in range(1, 6):
+        assert (out / "logs" / f"robot_{i}.log").exists()
+    check_against_direct(out, RunParams(map="corridors", robots=5, seed=2), summary)
+    assert "search" in r.stdout and "complete: True" in r.stdout

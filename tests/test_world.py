@@ -1,0 +1,88 @@
+import math
+
+import numpy as np
+
+from trigrid_agent.grid import Grid
+from trigrid_agent.messages import CONSENSUS, MoveCommand, RadioMessage, RobotStatus, StepReply
+from trigrid_world.mapfile import parse
+from trigrid_world.world import World, WorldConfig, random_starts
+
+BOX = """name: box
+boundary: [[0,0],[10,0],[10,10],[0,10]]
+obstacles:
+  - [[4,4],[6,4],[6,6],[4,6]]
+grid: {side: 1.0}
+robots: {sensing_range: 1.0, comm_range: 2.0}
+start: [[1,1],[2.5,1],[8,8]]
+"""
+
+
+def reply(world, i, target_world, msgs=()):
+    f = world.frames[i]
+    tx, ty = f.from_world(target_world)
+    return StepReply(
+        MoveCommand(world.k, i, tx, ty, 0.0, 0.0, 0.0),
+        tuple(msgs),
+        RobotStatus(world.k, i, CONSENSUS, False, 0.0, 0.0, 0.0, tx, ty),
+    )
+
+
+def test_random_starts_are_in_free_space_and_connected():
+    wmap = parse(BOX.replace("start: [[1,1],[2.5,1],[8,8]]\n", ""))
+    for seed in range(20):
+        pts = random_starts(wmap, 8, np.random.default_rng(seed))
+        from shapely.geometry import Point
+        assert all(wmap.free.covers(Point(p)) for p in pts)
+        # connected radio graph
+        seen, todo = {0}, [0]
+        while todo:
+            a = todo.pop()
+            for b in range(len(pts)):
+                if b not in seen and math.dist(pts[a], pts[b]) <= wmap.comm_range:
+                    seen.add(b)
+                    todo.append(b)
+        assert len(seen) == len(pts)
+
+
+def test_neighbours_are_range_limited_and_in_the_private_frame():
+    w = World(parse(BOX), WorldConfig(robots=3, seed=1))
+    n1 = {n.id: n for n in w.neighbours_of(1)}
+    assert set(n1) == {2}  # robot 3 is 9.9 m away
+    assert n1[2].range == 1.5
+    # the bearing is in robot 1's private frame: rotate back to check
+    world_bearing = w.frames[1].angle_to_world(n1[2].bearing)
+    assert math.isclose(math.cos(world_bearing), 1.0, abs_tol=1e-12)
+
+
+def test_radio_relays_only_within_range():
+    w = World(parse(BOX), WorldConfig(robots=3, seed=1))
+    msg = lambda s, r: RadioMessage(s, r, 0, -1, 1, 0, 0.0, 0.0, 0.0)
+    replies = {
+        1: reply(w, 1, w.positions[1], [msg(1, 2), msg(1, 3)]),
+        2: reply(w, 2, w.positions[2]),
+        3: reply(w, 3, w.positions[3]),
+    }
+    w.advance(replies)
+    assert [m.sender for m in w.inbox(2)] == [1]
+    assert w.inbox(3) == []
+    assert w.radio_sent == 2 and w.radio_delivered == 1
+
+
+def test_moves_through_obstacles_or_too_far_are_refused():
+    text = BOX.replace("start: [[1,1],[2.5,1],[8,8]]", "start: [[3.5,5],[1,1],[8,8]]")
+    w = World(parse(text), WorldConfig(robots=3, seed=2))
+    w.advance({1: reply(w, 1, (4.5, 5.0)), 2: reply(w, 2, (5.0, 1.0)), 3: reply(w, 3, (8.5, 8))})
+    assert w.positions[1] == (3.5, 5) and not w.moved[1]   # into the obstacle
+    assert w.positions[2] == (1, 1) and not w.moved[2]     # 4 m in one step
+    assert math.dist(w.positions[3], (8.5, 8)) < 1e-12 and w.moved[3]
+
+
+def test_sensing_reports_the_robots_own_grid_with_free_and_reachable():
+    text = BOX.replace("start: [[1,1],[2.5,1],[8,8]]", "start: [[3.5,5],[1,1],[8,8]]")
+    w = World(parse(text), WorldConfig(robots=3, seed=2, frames="shared"))
+    w.grids[1] = Grid(0.0, 3.5, 5.0, 1.0)
+    sensed = {(round(s.x, 6), round(s.y, 6)): s for s in w.sense(1)}
+    assert len(sensed) == 7
+    assert not sensed[(4.5, 5.0)].free            # inside the obstacle
+    assert sensed[(2.5, 5.0)].free and sensed[(2.5, 5.0)].reachable
+    assert sensed[(3.5, 5.0)].reachable           # where it stands

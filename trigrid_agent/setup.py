@@ -1,0 +1,24 @@
+from setuptools import find_packages, setup
+
+package_name = "trigrid_agent"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="trigrid developers",
+    maintainer_email="dev@trigrid.invalid",
+    description="trigrid robot: the pure search core and its rclpy node.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            'agent_node = trigrid_agent.agent_node:main',
+        ],
+    },
+)

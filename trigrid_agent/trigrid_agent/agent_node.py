@@ -1,0 +1,129 @@
+"""The robot node: /robot_<id>/agent, a thin shell that moves messages in and out of Robot."""
+
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+
+from trigrid_msgs import msg as tm
+
+from . import convert, topics
+from .messages import RobotStatus
+from .robot import Robot, RobotParams
+
+PARAMETERS = {
+    "robot_id": 0,
+    "seed": 0,
+    "side": 1.0,
+    "consensus_tolerance": 1e-6,
+    "agree_steps": 3,
+    "team_size": 3,
+    "policy": "paper",
+    "max_delay": 0,
+}
+
+
+class AgentNode(Node):
+    def __init__(self, robot_id: int | None = None, *, context: Context | None = None,
+                 **overrides: object) -> None:
+        ns = topics.namespace(robot_id) if robot_id is not None else None
+        super().__init__("agent", namespace=ns, context=context)
+        for name, default in PARAMETERS.items():
+            value = overrides.get(name, default)
+            if name == "robot_id" and robot_id is not None:
+                value = robot_id
+            self.declare_parameter(name, value)
+        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        rid = int(p["robot_id"])
+        if rid < 1:
+            raise ValueError("robot_id must be set to a positive integer (-p robot_id:=N)")
+        self.robot = Robot(
+            rid,
+            RobotParams(
+                side=float(p["side"]),
+                consensus_tolerance=float(p["consensus_tolerance"]),
+                agree_steps=int(p["agree_steps"]),
+                team_size=int(p["team_size"]),
+                policy=str(p["policy"]),
+                max_delay=int(p["max_delay"]),
+            ),
+            int(p["seed"]),
+        )
+        self.robot_id = rid
+        self.finished = False
+        self._obs: dict[int, tm.Observation] = {}
+        self._inbox: dict[int, tm.RadioBatch] = {}
+        self._last_step = -1
+        q = topics.STEP_QOS
+        self._pub_move = self.create_publisher(tm.MoveCommand, topics.move(rid), q)
+        self._pub_out = self.create_publisher(tm.RadioBatch, topics.outbox(rid), q)
+        self._pub_state = self.create_publisher(tm.RobotState, topics.state(rid), q)
+        self.create_subscription(tm.Observation, topics.observation(rid), self._on_obs, q)
+        self.create_subscription(tm.RadioBatch, topics.inbox(rid), self._on_inbox, q)
+        # Announce readiness until the world starts the clock.
+        self._ready_timer = self.create_timer(0.2, self._announce)
+        self._announce()
+
+    def _announce(self) -> None:
+        self._pub_state.publish(convert.status_to_msg(
+            RobotStatus(0, self.robot_id, tm.RobotState.READY, False, 0.0, 0.0, 0.0, 0.0, 0.0)
+        ))
+
+    def _on_obs(self, m: tm.Observation) -> None:
+        if m.finished:
+            self.finished = True
+            return
+        self._obs[m.step] = m
+        self._try_step(m.step)
+
+    def _on_inbox(self, m: tm.RadioBatch) -> None:
+        self._inbox[m.step] = m
+        self._try_step(m.step)
+
+    def _try_step(self, step: int) -> None:
+        if step not in self._obs or step not in self._inbox or step <= self._last_step:
+            return
+        if self._ready_timer is not None:
+            self._ready_timer.cancel()
+            self.destroy_timer(self._ready_timer)
+            self._ready_timer = None
+        obs = convert.observation_from_msg(self._obs.pop(step))
+        inbox = convert.batch_from_msg(self._inbox.pop(step))
+        for old in [s for s in self._obs if s < step]:
+            del self._obs[old]
+        for old in [s for s in self._inbox if s < step]:
+            del self._inbox[old]
+        reply = self.robot.step(obs, inbox)
+        self._last_step = step
+        self._pub_out.publish(convert.batch_to_msg(step, self.robot_id, list(reply.outbox)))
+        self._pub_state.publish(convert.status_to_msg(reply.status))
+        self._pub_move.publish(convert.move_to_msg(reply.move))
+
+
+def main(argv: list[str] | None = None) -> int:
+    rclpy.init(args=argv if argv is not None else sys.argv)
+    node = None
+    try:
+        node = AgentNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not node.finished:
+            executor.spin_once(timeout_sec=0.5)
+        return 0
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 130
+    except ValueError as exc:
+        print(f"agent: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

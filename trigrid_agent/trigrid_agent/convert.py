@@ -1,0 +1,147 @@
+"""Lossless conversion between the core's dataclasses and trigrid_msgs messages."""
+
+from __future__ import annotations
+
+from geometry_msgs.msg import Point as PointMsg
+
+from trigrid_msgs import msg as tm
+
+from .messages import (
+    MapFragment,
+    MoveCommand,
+    Neighbour,
+    Observation,
+    RadioMessage,
+    RobotStatus,
+    SensedVertex,
+)
+
+
+def point(x: float, y: float) -> PointMsg:
+    return PointMsg(x=float(x), y=float(y), z=0.0)
+
+
+def grid_msg(theta: float, qx: float, qy: float) -> tm.Grid:
+    return tm.Grid(theta=float(theta), q=point(qx, qy))
+
+
+def observation_to_msg(o: Observation) -> tm.Observation:
+    return tm.Observation(
+        step=o.step,
+        robot_id=o.robot_id,
+        position=point(o.x, o.y),
+        moved=o.moved,
+        neighbours=[
+            tm.Neighbour(id=n.id, range=n.range, bearing=n.bearing, bearing_valid=n.bearing_valid)
+            for n in o.neighbours
+        ],
+        sensed=[
+            tm.SensedVertex(position=point(s.x, s.y), free=s.free, reachable=s.reachable)
+            for s in o.sensed
+        ],
+        finished=o.finished,
+    )
+
+
+def observation_from_msg(m: tm.Observation) -> Observation:
+    return Observation(
+        step=m.step,
+        robot_id=m.robot_id,
+        x=m.position.x,
+        y=m.position.y,
+        moved=m.moved,
+        neighbours=tuple(
+            Neighbour(n.id, n.range, n.bearing, n.bearing_valid) for n in m.neighbours
+        ),
+        sensed=tuple(
+            SensedVertex(s.position.x, s.position.y, s.free, s.reachable) for s in m.sensed
+        ),
+        finished=m.finished,
+    )
+
+
+def radio_to_msg(r: RadioMessage) -> tm.RadioMessage:
+    return tm.RadioMessage(
+        sender=r.sender,
+        receiver=r.receiver,
+        seq=r.seq,
+        ack=r.ack,
+        stage=r.stage,
+        grid_origin=r.origin,
+        theta=r.theta,
+        q=point(r.qx, r.qy),
+        map=[tm.MapEntry(x=x, y=y, state=st)
+             for x, y, st in zip(r.map.x, r.map.y, r.map.state, strict=True)],
+    )
+
+
+def radio_from_msg(m: tm.RadioMessage) -> RadioMessage:
+    return RadioMessage(
+        sender=m.sender,
+        receiver=m.receiver,
+        seq=m.seq,
+        ack=m.ack,
+        stage=m.stage,
+        origin=m.grid_origin,
+        theta=m.theta,
+        qx=m.q.x,
+        qy=m.q.y,
+        map=MapFragment(tuple(e.x for e in m.map), tuple(e.y for e in m.map),
+                        tuple(e.state for e in m.map)),
+    )
+
+
+def batch_to_msg(step: int, robot_id: int, messages: list[RadioMessage]) -> tm.RadioBatch:
+    return tm.RadioBatch(
+        step=step, robot_id=robot_id, messages=[radio_to_msg(r) for r in messages]
+    )
+
+
+def batch_from_msg(m: tm.RadioBatch) -> list[RadioMessage]:
+    return [radio_from_msg(r) for r in m.messages]
+
+
+def move_to_msg(c: MoveCommand) -> tm.MoveCommand:
+    return tm.MoveCommand(
+        step=c.step, robot_id=c.robot_id, target=point(c.tx, c.ty),
+        grid=grid_msg(c.theta, c.qx, c.qy),
+    )
+
+
+def move_from_msg(m: tm.MoveCommand) -> MoveCommand:
+    return MoveCommand(
+        m.step, m.robot_id, m.target.x, m.target.y, m.grid.theta, m.grid.q.x, m.grid.q.y
+    )
+
+
+def status_to_msg(s: RobotStatus) -> tm.RobotState:
+    return tm.RobotState(
+        step=s.step,
+        robot_id=s.robot_id,
+        stage=s.stage,
+        stopped=s.stopped,
+        grid=grid_msg(s.theta, s.qx, s.qy),
+        position=point(s.x, s.y),
+        known_vertices=s.known,
+        visited_vertices=s.visited,
+        open_vertices=s.open,
+        grid_origin=s.origin,
+    )
+
+
+def status_from_msg(m: tm.RobotState) -> RobotStatus:
+    return RobotStatus(
+        step=m.step,
+        robot_id=m.robot_id,
+        stage=m.stage,
+        stopped=m.stopped,
+        theta=m.grid.theta,
+        qx=m.grid.q.x,
+        qy=m.grid.q.y,
+        x=m.position.x,
+        y=m.position.y,
+        known=m.known_vertices,
+        visited=m.visited_vertices,
+        open=m.open_vertices,
+        origin=m.grid_origin,
+    )

@@ -1,0 +1,150 @@
+"""Triangular grid geometry T[q, theta] with side r (paper, Sec. 3).
+
+A vertex is q + a*r*n1(theta) + b*r*n2(theta) for integers (a, b); (a, b) is its stable label.
+The grid is 60-degree symmetric, so headings are compared and averaged on 6*theta.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+Label = tuple[int, int]
+Point = tuple[float, float]
+
+SIXTY = math.pi / 3.0
+# The six neighbours of a vertex in label space: +-n1, +-n2, +-(n2 - n1).
+NEIGHBOUR_OFFSETS: tuple[Label, ...] = ((1, 0), (0, 1), (-1, 1), (-1, 0), (0, -1), (1, -1))
+
+
+def wrap_pi(angle: float) -> float:
+    """Angle in [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def heading_difference(a: float, b: float) -> float:
+    """Smallest rotation (radians, >= 0) taking heading a's grid lines onto heading b's."""
+    return abs(wrap_pi(6.0 * (a - b))) / 6.0
+
+
+def normalise_heading(theta: float) -> float:
+    """The representative of a grid heading in [0, 60 degrees)."""
+    return theta % SIXTY
+
+
+def mean_heading(thetas: Iterable[float]) -> float:
+    """Average of grid headings that respects the grid's 60-degree symmetry.
+
+    The paper averages theta directly (eq. 1), which is only meaningful for headings far from
+    the wrap-around; the mean of unit vectors at 6*theta is the symmetric equivalent.
+    """
+    t = np.fromiter(thetas, dtype=float)
+    if t.size == 0:
+        raise ValueError("mean_heading of no headings")
+    s = float(np.sin(6.0 * t).sum())
+    c = float(np.cos(6.0 * t).sum())
+    if abs(s) < 1e-15 and abs(c) < 1e-15:
+        return normalise_heading(float(t[0]))  # cancelling headings: keep the first (own) one
+    return normalise_heading(math.atan2(s, c) / 6.0)
+
+
+@dataclass(frozen=True)
+class Grid:
+    """The triangular grid through vertex q with heading theta and side length `side`."""
+
+    theta: float
+    qx: float
+    qy: float
+    side: float
+
+    @property
+    def q(self) -> Point:
+        return (self.qx, self.qy)
+
+    def _basis(self) -> tuple[float, float, float, float]:
+        r = self.side
+        return (
+            r * math.cos(self.theta),
+            r * math.sin(self.theta),
+            r * math.cos(self.theta + SIXTY),
+            r * math.sin(self.theta + SIXTY),
+        )
+
+    def vertex(self, label: Label) -> Point:
+        ax, ay, bx, by = self._basis()
+        a, b = label
+        return (self.qx + a * ax + b * bx, self.qy + a * ay + b * by)
+
+    def coords(self, p: Point) -> tuple[float, float]:
+        """Fractional label coordinates of a point."""
+        ax, ay, bx, by = self._basis()
+        dx, dy = p[0] - self.qx, p[1] - self.qy
+        det = ax * by - ay * bx
+        return ((dx * by - dy * bx) / det, (ax * dy - ay * dx) / det)
+
+    def label(self, p: Point) -> Label:
+        """Label of the vertex nearest to p: C[q, theta](p) in label space.
+
+        The nearest vertex is a corner of the lattice cell holding p; ties go to the first
+        corner in a fixed order, so the choice is deterministic.
+        """
+        fa, fb = self.coords(p)
+        a0, b0 = math.floor(fa), math.floor(fb)
+        best: Label = (a0, b0)
+        best_d = math.inf
+        for da, db in ((0, 0), (1, 0), (0, 1), (1, 1)):
+            cand = (a0 + da, b0 + db)
+            v = self.vertex(cand)
+            d = (v[0] - p[0]) ** 2 + (v[1] - p[1]) ** 2
+            if d < best_d - 1e-18:
+                best, best_d = cand, d
+        return best
+
+    def nearest(self, p: Point) -> Point:
+        return self.vertex(self.label(p))
+
+    def offset_from_vertex(self, p: Point) -> float:
+        """Distance from p to the nearest vertex."""
+        v = self.nearest(p)
+        return math.hypot(v[0] - p[0], v[1] - p[1])
+
+    def labels_within(self, p: Point, radius: float) -> Iterator[Label]:
+        """Labels of all vertices within `radius` of p (inclusive, with a tiny tolerance)."""
+        fa, fb = self.coords(p)
+        # A ball of radius R spans at most R / (r sin 60) cells in each skew coordinate.
+        span = int(math.ceil(radius / (self.side * math.sin(SIXTY)))) + 1
+        lim = (radius * (1.0 + 1e-9) + 1e-12) ** 2
+        ca, cb = int(round(fa)), int(round(fb))
+        for a in range(ca - span, ca + span + 1):
+            for b in range(cb - span, cb + span + 1):
+                v = self.vertex((a, b))
+                if (v[0] - p[0]) ** 2 + (v[1] - p[1]) ** 2 <= lim:
+                    yield (a, b)
+
+    def distance_to(self, other: Grid) -> tuple[float, float]:
+        """(heading difference in radians, distance between the q points): 0, 0 means equal."""
+        return (
+            heading_difference(self.theta, other.theta),
+            math.hypot(self.qx - other.qx, self.qy - other.qy),
+        )
+
+
+def same_lattice(a: Grid, b: Grid, tolerance: float) -> bool:
+    """Both describe one vertex set, up to `tolerance` (radians, sides): q may differ by any
+    lattice vector, theta by any multiple of 60 degrees."""
+    return (
+        heading_difference(a.theta, b.theta) <= tolerance
+        and a.offset_from_vertex(b.q) <= tolerance * a.side
+    )
+
+
+def neighbours(label: Label) -> list[Label]:
+    a, b = label
+    return [(a + da, b + db) for da, db in NEIGHBOUR_OFFSETS]
+
+
+def is_neighbour(a: Label, b: Label) -> bool:
+    return (b[0] - a[0], b[1] - a[1]) in NEIGHBOUR_OFFSETS

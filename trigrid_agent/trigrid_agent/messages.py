@@ -1,0 +1,103 @@
+"""Plain mirrors of the trigrid_msgs types that robots and the world exchange.
+
+The core and the direct engine pass these; the ROS nodes convert them to and from
+trigrid_msgs (convert.py) without loss, which is what makes both paths give the same run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+CONSENSUS = 1
+SEARCH = 2
+
+BLOCKED = 1
+OPEN = 2
+VISITED = 3
+
+
+@dataclass(frozen=True)
+class Neighbour:
+    id: int
+    range: float
+    bearing: float
+    bearing_valid: bool = True
+
+
+@dataclass(frozen=True)
+class SensedVertex:
+    x: float
+    y: float
+    free: bool
+    reachable: bool
+
+
+@dataclass(frozen=True)
+class Observation:
+    step: int
+    robot_id: int
+    x: float
+    y: float
+    moved: bool
+    neighbours: tuple[Neighbour, ...] = ()
+    sensed: tuple[SensedVertex, ...] = ()
+    finished: bool = False
+
+
+@dataclass(frozen=True)
+class MapFragment:
+    x: tuple[float, ...] = ()
+    y: tuple[float, ...] = ()
+    state: tuple[int, ...] = ()
+
+    def __len__(self) -> int:
+        return len(self.state)
+
+
+@dataclass(frozen=True)
+class RadioMessage:
+    sender: int
+    receiver: int
+    seq: int
+    ack: int
+    stage: int
+    origin: int
+    theta: float
+    qx: float
+    qy: float
+    map: MapFragment = field(default_factory=MapFragment)
+
+
+@dataclass(frozen=True)
+class MoveCommand:
+    step: int
+    robot_id: int
+    tx: float
+    ty: float
+    theta: float
+    qx: float
+    qy: float
+
+
+@dataclass(frozen=True)
+class RobotStatus:
+    step: int
+    robot_id: int
+    stage: int
+    stopped: bool
+    theta: float
+    qx: float
+    qy: float
+    x: float
+    y: float
+    known: int = 0
+    visited: int = 0
+    open: int = 0
+    origin: int = 0
+
+
+@dataclass(frozen=True)
+class StepReply:
+    move: MoveCommand
+    outbox: tuple[RadioMessage, ...]
+    status: RobotStatus

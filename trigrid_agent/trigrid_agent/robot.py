@@ -1,0 +1,302 @@
+"""One robot's whole decision loop, pure: an Observation and an inbox in, a StepReply out.
+
+Stage 2 keeps the team on one grid even when the radio graph split during stage 1 and two
+parts froze different grids: a robot that freezes its grid stamps it with its own id (the
+grid's origin); whenever a robot hears a stage-2 neighbour whose grid has a lower origin, it
+adopts that grid exactly (a stage-1 robot adopts any stage-2 neighbour's grid). The lowest
+origin thus spreads through the team as robots meet, and merging maps is only done between
+robots with the same origin. Adopting a different lattice drops the map, whose labels no
+longer mean anything; adopting the same lattice only relabels it.
+
+Step 0 is the hand-shake: the robot draws its initial heading theta(0) in [0, pi)
+(Assumption 3.1), takes q(0) = its own position, and tells the world which grid to sense.
+Each later step k applies eq. (1)-(2) in stage 1 or eq. (4)-(5) in stage 2, using only its own
+odometry, the ranges and bearings to its neighbours, what it senses, and what its neighbours
+sent one step earlier (decoded with the link geometry of the step they were sent in).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import consensus, search
+from .frames import Link
+from .grid import Grid, Label, Point, is_neighbour, same_lattice
+from .messages import (
+    BLOCKED,
+    CONSENSUS,
+    OPEN,
+    SEARCH,
+    VISITED,
+    MapFragment,
+    MoveCommand,
+    Observation,
+    RadioMessage,
+    RobotStatus,
+    StepReply,
+)
+from .robot_map import PeerLedger, RobotMap
+
+ON_VERTEX = 1e-3  # a robot within this many sides of a vertex stands on it
+SNAP = 0.25       # a received map vertex further than this (sides) from ours is discarded
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    side: float = 1.0
+    consensus_tolerance: float = 1e-6
+    agree_steps: int = 3
+    team_size: int = 3
+    policy: str = "paper"
+    max_delay: int = 0  # radio delay in steps the robot must be ready to decode
+
+    def __post_init__(self) -> None:
+        if self.side <= 0:
+            raise ValueError("side must be positive")
+        if self.consensus_tolerance <= 0:
+            raise ValueError("consensus_tolerance must be positive")
+        if self.agree_steps < 1:
+            raise ValueError("agree_steps must be at least 1")
+        if self.policy not in search.POLICIES:
+            raise ValueError(f"unknown policy {self.policy!r}; choose from {search.POLICIES}")
+
+
+@dataclass
+class Decoded:
+    sender: int
+    stage: int
+    origin: int
+    grid: Grid
+    entries: list[tuple[Label, int]]
+
+
+@dataclass
+class Robot:
+    robot_id: int
+    params: RobotParams
+    seed: int
+    stage: int = CONSENSUS
+    origin: int = 0  # stage 2: id of the robot that froze our grid
+    grid: Grid | None = None
+    stopped: bool = False
+    robot_map: RobotMap = field(default_factory=RobotMap)
+    peers: dict[int, PeerLedger] = field(default_factory=dict)
+    rejected_entries: int = 0
+
+    def __post_init__(self) -> None:
+        self.rng = np.random.default_rng([self.seed, self.robot_id])
+        self.agreement = consensus.Agreement(
+            self.params.consensus_tolerance,
+            self.params.agree_steps,
+            need_neighbours=self.params.team_size > 1,
+        )
+        # step -> (own position, {neighbour id: link}) for decoding delayed messages
+        self._geometry: dict[int, tuple[Point, dict[int, Link]]] = {}
+
+    # ---------------------------------------------------------------- the step
+    def step(self, obs: Observation, inbox: list[RadioMessage]) -> StepReply:
+        if obs.robot_id != self.robot_id:
+            raise ValueError(f"robot {self.robot_id} got robot {obs.robot_id}'s observation")
+        pos = (obs.x, obs.y)
+        links = {
+            n.id: Link(pos, n.range, n.bearing) for n in obs.neighbours if n.bearing_valid
+        }
+        self._geometry[obs.step] = (pos, links)
+        for s in [s for s in self._geometry if s < obs.step - self.params.max_delay - 2]:
+            del self._geometry[s]
+
+        if self.grid is None:  # hand-shake
+            theta0 = float(self.rng.uniform(0.0, math.pi))
+            self.grid = Grid(theta0, pos[0], pos[1], self.params.side)
+            return self._reply(obs, pos, self.grid)
+
+        decoded = [d for m in sorted(inbox, key=lambda m: m.sender) if (d := self._decode(m))]
+        if self._adopt(decoded):
+            # Our sensing this step was for the old grid: stay, sense the new one next step.
+            return self._reply(obs, pos, self.grid)
+        if self.stage == CONSENSUS:
+            target, grid_next = self._consensus_step(obs, pos, decoded)
+        else:
+            target, grid_next = self._search_step(obs, pos, decoded), self.grid
+        self.grid = grid_next
+        return self._reply(obs, target, grid_next)
+
+    def _adopt(self, decoded: list[Decoded]) -> bool:
+        """Take the grid of the stage-2 neighbour with the lowest origin, if it beats ours."""
+        frozen = [d for d in decoded if d.stage == SEARCH and d.origin > 0]
+        if not frozen:
+            return False
+        best = min(frozen, key=lambda d: (d.origin, d.sender))
+        if self.stage == SEARCH and best.origin >= self.origin:
+            return False
+        assert self.grid is not None
+        old, new = self.grid, best.grid
+        relabel = self.stage == SEARCH and same_lattice(
+            old, new, self.params.consensus_tolerance * 100)
+        fresh = RobotMap()
+        if relabel:
+            for label, state in self.robot_map.states.items():
+                fresh.mark(new.label(old.vertex(label)), state)
+        self.robot_map = fresh
+        self.peers = {}
+        self.grid, self.origin, self.stage = new, best.origin, SEARCH
+        return not relabel
+
+    def _consensus_step(
+        self, obs: Observation, pos: Point, decoded: list[Decoded]
+    ) -> tuple[Point, Grid]:
+        assert self.grid is not None
+        target = self._nearest_free_vertex(obs, pos, yield_to_lower=True)
+        heard = [d.grid for d in decoded]
+        new = consensus.average(self.grid, heard)
+        moved = math.hypot(target[0] - pos[0], target[1] - pos[1])
+        if self.agreement.update(self.grid, new, heard, moved):
+            self.stage, self.origin = SEARCH, self.robot_id
+        return target, new
+
+    def _search_step(self, obs: Observation, pos: Point, decoded: list[Decoded]) -> Point:
+        grid = self.grid
+        assert grid is not None
+        for d in decoded:
+            if d.stage == SEARCH and d.origin == self.origin:
+                self.robot_map.merge(d.entries)
+        if grid.offset_from_vertex(pos) > ON_VERTEX * grid.side:
+            # Not on a vertex (a stage-1 move was refused): get onto the grid first.
+            self.stopped = False
+            return self._nearest_free_vertex(obs, pos, yield_to_lower=False)
+        here = grid.label(pos)
+        self.robot_map.mark(here, VISITED)
+        candidates: list[Label] = []
+        for sv in obs.sensed:
+            label = grid.label((sv.x, sv.y))
+            if not sv.free:
+                self.robot_map.mark(label, BLOCKED)
+            elif sv.reachable and is_neighbour(here, label):
+                self.robot_map.mark(label, OPEN)
+                candidates.append(label)
+        nxt = search.choose_next(candidates, self.robot_map, self.rng)
+        self.stopped = nxt is None
+        return pos if nxt is None else grid.vertex(nxt)
+
+    def _nearest_free_vertex(self, obs: Observation, pos: Point, yield_to_lower: bool) -> Point:
+        """C[q, theta](p) over the free, reachable vertices the robot senses (eq. 2).
+
+        Two point robots must not settle on one vertex: co-located robots cannot measure a
+        bearing to each other, so they could not exchange anything. A robot therefore skips a
+        vertex on which a lower-numbered neighbour stands; ties between robots that move onto
+        one vertex together are undone the next step.
+        """
+        occupied: list[Point] = []
+        if yield_to_lower:
+            for n in obs.neighbours:
+                if n.id < self.robot_id:
+                    if not n.bearing_valid:
+                        occupied.append(pos)
+                    else:
+                        occupied.append(
+                            (pos[0] + n.range * math.cos(n.bearing),
+                             pos[1] + n.range * math.sin(n.bearing))
+                        )
+        tol = ON_VERTEX * self.params.side
+        options = sorted(
+            (math.hypot(sv.x - pos[0], sv.y - pos[1]), sv.x, sv.y)
+            for sv in obs.sensed
+            if sv.free and sv.reachable
+        )
+        for _, x, y in options:
+            if not any(math.hypot(x - ox, y - oy) <= tol for ox, oy in occupied):
+                return (x, y)
+        return pos
+
+    # ------------------------------------------------------------- the radio
+    def _ledger(self, peer: int) -> PeerLedger:
+        if peer not in self.peers:
+            self.peers[peer] = PeerLedger()
+        return self.peers[peer]
+
+    def _decode(self, m: RadioMessage) -> Decoded | None:
+        geometry = self._geometry.get(m.seq)
+        if geometry is None or m.sender not in geometry[1] or m.receiver != self.robot_id:
+            return None  # we did not see the sender when it sent: no way to decode
+        link = geometry[1][m.sender]
+        ledger = self._ledger(m.sender)
+        if ledger.origin != m.origin:  # the peer changed grid: what it knew is void
+            ledger = self.peers[m.sender] = PeerLedger(origin=m.origin)
+        ledger.stage = m.stage
+        ledger.last_seq = max(ledger.last_seq, m.seq)
+        if m.ack >= 0:
+            ledger.acknowledge(m.ack)
+        (qx,), (qy,) = link.decode_points(np.array([m.qx]), np.array([m.qy]))
+        grid = Grid(link.decode_angle(m.theta) % (2 * math.pi), float(qx), float(qy),
+                    self.params.side)
+        entries: list[tuple[Label, int]] = []
+        same_grid = self.stage == SEARCH and m.origin == self.origin
+        if len(m.map) and self.grid is not None and same_grid:
+            xs, ys = link.decode_points(np.array(m.map.x), np.array(m.map.y))
+            for x, y, state in zip(xs.tolist(), ys.tolist(), m.map.state, strict=True):
+                label = self.grid.label((x, y))
+                v = self.grid.vertex(label)
+                if math.hypot(v[0] - x, v[1] - y) <= SNAP * self.params.side:
+                    entries.append((label, int(state)))
+                else:
+                    self.rejected_entries += 1
+            ledger.learn(entries)
+        return Decoded(m.sender, m.stage, m.origin, grid, entries)
+
+    def _reply(self, obs: Observation, target: Point, grid_next: Grid) -> StepReply:
+        _, links = self._geometry[obs.step]
+        outbox = []
+        for peer in sorted(links):
+            link = links[peer]
+            ledger = self._ledger(peer)
+            fragment = MapFragment()
+            if self.stage == SEARCH and ledger.stage == SEARCH and ledger.origin == self.origin:
+                delta = ledger.delta(self.robot_map)
+                ledger.record_sent(obs.step, self.robot_map)
+                if delta:
+                    assert self.grid is not None
+                    pts = [self.grid.vertex(lb) for lb in delta]
+                    xs, ys = link.encode_points(
+                        np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
+                    )
+                    fragment = MapFragment(
+                        tuple(xs.tolist()), tuple(ys.tolist()), tuple(delta.values())
+                    )
+            (qx,), (qy,) = link.encode_points(np.array([grid_next.qx]), np.array([grid_next.qy]))
+            outbox.append(
+                RadioMessage(
+                    sender=self.robot_id,
+                    receiver=peer,
+                    seq=obs.step,
+                    ack=ledger.last_seq,
+                    stage=self.stage,
+                    origin=self.origin,
+                    theta=link.encode_angle(grid_next.theta),
+                    qx=float(qx),
+                    qy=float(qy),
+                    map=fragment,
+                )
+            )
+        move = MoveCommand(
+            obs.step, self.robot_id, target[0], target[1],
+            grid_next.theta, grid_next.qx, grid_next.qy,
+        )
+        status = RobotStatus(
+            step=obs.step,
+            robot_id=self.robot_id,
+            stage=self.stage,
+            stopped=self.stopped,
+            theta=grid_next.theta,
+            qx=grid_next.qx,
+            qy=grid_next.qy,
+            x=target[0],
+            y=target[1],
+            known=len(self.robot_map.states),
+            visited=self.robot_map.visited_count,
+            open=self.robot_map.open_count,
+            origin=self.origin,
+        )
+        return StepReply(move, tuple(outbox), status)

@@ -1,0 +1,87 @@
+"""A robot's map of the grid and the bookkeeping of what each peer still lacks.
+
+States only grow: BLOCKED < OPEN < VISITED, so merging two maps is a per-vertex maximum and
+the order in which fragments arrive (or whether one arrives twice) does not matter. A vertex
+is OPEN when a robot standing next to it saw a free straight edge to it: every OPEN vertex is
+reachable on the grid, which is what lets the stop rule (5) be decided from the map alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+from .grid import Label
+from .messages import BLOCKED, OPEN, VISITED
+
+STATES = (BLOCKED, OPEN, VISITED)
+
+
+@dataclass
+class RobotMap:
+    states: dict[Label, int] = field(default_factory=dict)
+    log: list[tuple[Label, int]] = field(default_factory=list)  # every raise, in order
+    open_count: int = 0
+    visited_count: int = 0
+
+    def get(self, label: Label) -> int:
+        return self.states.get(label, 0)
+
+    def mark(self, label: Label, state: int) -> bool:
+        """Raise a vertex to `state`; False when it already knew as much."""
+        if state not in STATES:
+            raise ValueError(f"unknown vertex state {state}")
+        old = self.states.get(label, 0)
+        if state <= old:
+            return False
+        self.states[label] = state
+        self.log.append((label, state))
+        self.open_count += (state == OPEN) - (old == OPEN)
+        self.visited_count += state == VISITED
+        return True
+
+    def merge(self, entries: Iterable[tuple[Label, int]]) -> int:
+        return sum(self.mark(label, state) for label, state in entries)
+
+    def has_unvisited(self) -> bool:
+        return self.open_count > 0
+
+    def visited(self, label: Label) -> bool:
+        return self.states.get(label, 0) == VISITED
+
+
+@dataclass
+class PeerLedger:
+    """What one peer is known to hold, so a fragment carries only what it may lack.
+
+    Each message resends every change since the last one the peer acknowledged, so a lost
+    message costs nothing but a resend; `known` holds what the peer told us itself.
+    """
+
+    known: dict[Label, int] = field(default_factory=dict)
+    acked: int = 0                                  # log index the peer confirmed
+    sent: dict[int, int] = field(default_factory=dict)  # seq -> log index it covered
+    stage: int = 0                                  # peer's stage, from its last message
+    origin: int = 0                                 # peer's grid origin, ditto
+    last_seq: int = -1                              # seq of the newest message from the peer
+
+    def delta(self, robot_map: RobotMap) -> dict[Label, int]:
+        out: dict[Label, int] = {}
+        for label, state in robot_map.log[self.acked:]:
+            if robot_map.states[label] == state and self.known.get(label, 0) < state:
+                out[label] = state
+        return out
+
+    def record_sent(self, seq: int, robot_map: RobotMap) -> None:
+        self.sent[seq] = len(robot_map.log)
+
+    def acknowledge(self, seq: int) -> None:
+        if seq in self.sent:
+            self.acked = max(self.acked, self.sent[seq])
+        for s in [s for s in self.sent if s <= seq]:
+            del self.sent[s]
+
+    def learn(self, entries: Iterable[tuple[Label, int]]) -> None:
+        for label, state in entries:
+            if state > self.known.get(label, 0):
+                self.known[label] = state

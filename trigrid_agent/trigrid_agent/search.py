@@ -1,0 +1,33 @@
+"""Stage 2: the random search rule (eq. 4) and the stop rule (eq. 5)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .grid import Label
+from .robot_map import RobotMap
+
+POLICIES = ("paper",)
+
+
+def choose_next(
+    candidates: Sequence[Label], robot_map: RobotMap, rng: np.random.Generator
+) -> Label | None:
+    """Where a robot goes from its vertex; None to stay.
+
+    candidates: the neighbouring vertices reachable along a free edge (aleph(p)).
+    Eq. (4): a uniformly random unvisited candidate if there is one, else a uniformly random
+    candidate. Eq. (5): stay when the map holds no unvisited vertex at all.
+    """
+    if not candidates:
+        return None
+    ordered = sorted(candidates)  # the draw depends only on the set, not on arrival order
+    unvisited = [c for c in ordered if not robot_map.visited(c)]
+    if unvisited:
+        return unvisited[int(rng.integers(len(unvisited)))]
+    if not robot_map.has_unvisited():
+        return None
+    return ordered[int(rng.integers(len(ordered)))]
+

@@ -1,0 +1,53 @@
+"""Topic layout and QoS shared by the world and the robots.
+
+Robot i talks only on /robot_i/...: the world publishes its observation and its radio inbox,
+the robot publishes its move, its radio outbox and its state. Nothing carries another robot's
+inbox, so a robot cannot overhear the radio: the world is the only relay (issue 4, isolation).
+"""
+
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+# Lock-step traffic: every message matters, none is stale, and a step is small.
+STEP_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+# Published once per run and wanted by late joiners (a recorder, a viewer).
+LATCHED_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
+RUN_INFO = "/trigrid/run_info"
+WORLD_STATE = "/trigrid/world_state"
+SUMMARY = "/trigrid/summary"
+
+
+def namespace(robot_id: int) -> str:
+    return f"/robot_{robot_id}"
+
+
+def observation(robot_id: int) -> str:
+    return f"{namespace(robot_id)}/observation"
+
+
+def inbox(robot_id: int) -> str:
+    return f"{namespace(robot_id)}/radio/inbox"
+
+
+def outbox(robot_id: int) -> str:
+    return f"{namespace(robot_id)}/radio/outbox"
+
+
+def move(robot_id: int) -> str:
+    return f"{namespace(robot_id)}/move"
+
+
+def state(robot_id: int) -> str:
+    return f"{namespace(robot_id)}/state"

@@ -1,0 +1,14 @@
+# Ground truth after step `step`, in the world frame (robots never see this).
+std_msgs/Header header
+uint32 step
+uint32[] robot_ids
+geometry_msgs/Point[] positions
+uint8[] stages
+bool[] lost
+float64[] grid_theta          # each robot's grid heading, world frame
+geometry_msgs/Point[] grid_q  # each robot's grid vertex, world frame
+float64 theta_spread          # max pairwise heading disagreement (60 degree aware), radians
+float64 q_spread              # max pairwise grid disagreement, metres
+uint32 vertices               # |T^| once known, else 0
+uint32 visited                # visited vertices of T^
+float64 coverage              # visited / vertices, 0 until known

@@ -1,0 +1,26 @@
+from setuptools import find_packages, setup
+
+package_name = "trigrid_world"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    package_data={'trigrid_world.maps': ['*.yaml']},
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="trigrid developers",
+    maintainer_email="dev@trigrid.invalid",
+    description="trigrid world: world model, world node, MCAP recorder, CLI.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            'world_node = trigrid_world.world_node:main',
+            'trigrid = trigrid_world.cli:main',
+        ],
+    },
+)

@@ -1,0 +1,338 @@
+"""`trigrid`: the command line. `trigrid run` starts a search and reports it.
+
+Every user error (a bad map, a bad parameter, an output directory in use) is one line on
+stderr and exit code 2, before anything is written or started.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import sys
+import threading
+import time
+from dataclasses import fields, replace
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .mapfile import MapError, embedded_maps
+from .params import RunParams
+
+EXIT_USAGE = 2
+
+
+class UsageError(Exception):
+    """A problem with what the user asked for (exit 2)."""
+
+
+# ------------------------------------------------------------------ progress
+class ProgressLine:
+    """One status line on stderr: redrawn on a terminal, every few seconds in a log."""
+
+    def __init__(self, quiet: bool = False) -> None:
+        self.quiet = quiet
+        self.tty = sys.stderr.isatty()
+        self._last = 0.0
+        self._shown = False
+
+    def update(self, step: int, stage2: int, robots: int, coverage: float,
+               force: bool = False) -> None:
+        if self.quiet:
+            return
+        now = time.monotonic()
+        if not force and now - self._last < (0.1 if self.tty else 5.0):
+            return
+        self._last = now
+        stage = "consensus" if stage2 < robots else "search"
+        text = (f"step {step:5d} | {stage:9s} | stage 2: {stage2}/{robots} robots | "
+                f"coverage {100 * coverage:5.1f}%")
+        if self.tty:
+            sys.stderr.write("\r" + text)
+            self._shown = True
+        else:
+            sys.stderr.write(text + "\n")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self._shown:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+# ------------------------------------------------------------------- params
+OPTION_FIELDS = {
+    "map": "map", "robots": "robots", "seed": "seed", "policy": "policy", "side": "side",
+    "sensing_range": "sensing_range", "comm_range": "comm_range", "max_steps": "max_steps",
+    "frames": "frames", "consensus_tolerance": "consensus_tolerance",
+    "agree_steps": "agree_steps", "message_loss": "message_loss", "comm_delay": "comm_delay",
+}
+
+
+def params_from_args(args: argparse.Namespace) -> RunParams:
+    """Defaults, then a YAML parameter file, then explicit options."""
+    base: dict[str, Any] = {}
+    if args.params_file:
+        path = Path(args.params_file)
+        try:
+            doc = yaml.safe_load(path.read_text())
+        except (OSError, yaml.YAMLError) as exc:
+            raise UsageError(f"cannot read parameter file {path}: {exc}") from None
+        if isinstance(doc, dict) and "/world" in doc:  # a ROS parameter file
+            doc = doc["/world"].get("ros__parameters", {})
+        if not isinstance(doc, dict):
+            raise UsageError(f"parameter file {path} must be a mapping of parameter: value")
+        names = {f.name for f in fields(RunParams)}
+        base = {k: v for k, v in doc.items() if k in names}
+    params = RunParams.from_mapping(base)
+    given = {f: getattr(args, opt) for opt, f in OPTION_FIELDS.items()
+             if getattr(args, opt, None) is not None}
+    return replace(params, **given)
+
+
+def default_out(params: RunParams) -> Path:
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    name = Path(params.map).stem if params.map.endswith((".yaml", ".yml")) else params.map
+    return Path("runs") / f"{name}-n{params.robots}-s{params.seed}-{stamp}"
+
+
+def check_out_dir(out: Path) -> None:
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise UsageError(f"output directory {out} already exists and is not empty: "
+                         "choose another --out or remove it")
+
+
+def validate(params: RunParams) -> RunParams:
+    """Build the world once to surface every input problem before anything starts."""
+    from .world import World
+
+    wmap = params.world_map()
+    resolved = params.resolved(wmap)
+    resolved.robot_params(wmap)
+    World(wmap, resolved.world_config())
+    if Path(params.map).is_file():
+        resolved = replace(resolved, map=str(Path(params.map).resolve()))
+    return resolved
+
+
+# ---------------------------------------------------------------------- run
+def cmd_run(args: argparse.Namespace) -> int:
+    params = validate(params_from_args(args))
+    out = Path(args.out) if args.out else default_out(params)
+    check_out_dir(out)
+    progress = ProgressLine(args.quiet)
+    if args.engine == "direct":
+        summary = _run_direct(params, out, progress)
+    elif args.in_process:
+        summary = _run_in_process(params, out, progress, args.step_timeout)
+    else:
+        summary = _run_processes(params, out, progress, args.step_timeout)
+    progress.close()
+    if summary is None:
+        return 1
+    _print_summary(summary, out)
+    if summary.get("interrupted"):
+        return 130
+    return 0 if summary["complete"] else 1
+
+
+def _print_summary(s: dict, out: Path) -> None:
+    search = s["search_steps"] if s["search_steps"] is not None else "-"
+    print(f"map {s['map']}: {s['robots']} robots, seed {s['seed']}, policy {s.get('policy')}")
+    print(f"  |T^| = {s['vertices']} vertices, consensus after {s['consensus_steps']} steps, "
+          f"search {search} steps, complete: {s['complete']} ({s['end_reason']})")
+    print(f"  path lengths: {', '.join(f'{x:.1f}' for x in s['path_lengths'])}")
+    print(f"  wrote {out / 'summary.json'}" + (f" and the bag {s['bag']}" if s.get("bag") else ""))
+
+
+def _write_summary(out: Path, summary: dict) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
+
+
+def _run_direct(params: RunParams, out: Path, progress: ProgressLine) -> dict:
+    from . import engine
+
+    t0 = time.monotonic()
+
+    def on_step(world, _replies) -> None:
+        s = world.snapshot()
+        progress.update(s.step, sum(st == 2 for st in s.stages), len(world.live), s.coverage)
+
+    world = engine.run(params, on_step)
+    summary = world.summary() | {"policy": params.policy, "bag": None, "engine": "direct",
+                                 "wall_time_s": round(time.monotonic() - t0, 3),
+                                 "params": json.loads(params.to_json())}
+    _write_summary(out, summary)
+    return summary
+
+
+def _run_in_process(params: RunParams, out: Path, progress: ProgressLine,
+                    step_timeout: float) -> dict | None:
+    from .launcher import agent_parameters, private_domain, ros_env
+
+    with private_domain() as domain:
+        os.environ.update(ros_env(domain))
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        from trigrid_agent.agent_node import AgentNode
+
+        from .world_node import WorldNode
+
+        def on_step(world) -> None:
+            s = world.snapshot()
+            progress.update(s.step, sum(st == 2 for st in s.stages), len(world.live), s.coverage)
+
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx)
+        nodes = []
+        try:
+            world = WorldNode(params, out, context=ctx, progress=on_step)
+            world.step_timeout = step_timeout
+            nodes.append(world)
+            apar = agent_parameters(params)
+            nodes += [AgentNode(i, context=ctx, **apar) for i in world.world.robot_ids]
+            executor = SingleThreadedExecutor(context=ctx)
+            for n in nodes:
+                executor.add_node(n)
+            while not world.finished:
+                executor.spin_once(timeout_sec=0.1)
+            if world.error:
+                raise UsageError(world.error)
+            return world.summary
+        except KeyboardInterrupt:
+            return None
+        finally:
+            for n in nodes:
+                if isinstance(n, WorldNode):
+                    n.close()
+                n.destroy_node()
+            ctx.try_shutdown()
+
+
+def _run_processes(params: RunParams, out: Path, progress: ProgressLine,
+                   step_timeout: float) -> dict | None:
+    import subprocess
+
+    from .launcher import (
+        ProcessGroup,
+        agent_command,
+        private_domain,
+        ros_env,
+        world_command,
+        write_parameter_file,
+    )
+
+    out.mkdir(parents=True, exist_ok=True)
+    param_file = out / "params.yaml"
+    write_parameter_file(param_file, params, out, step_timeout)
+    group = ProcessGroup()
+    stop = threading.Event()
+    received: list[int] = []
+
+    def on_signal(signum, _frame) -> None:
+        received.append(signum)
+        stop.set()
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with private_domain() as domain:
+            env = ros_env(domain)
+            logs = out / "logs"
+            for i in range(1, params.robots + 1):
+                group.start(f"robot_{i}", agent_command(param_file, i), env,
+                            logs / f"robot_{i}.log")
+            world = group.start("world", world_command(param_file), env, logs / "world.log",
+                                stdout=subprocess.PIPE)
+
+            def pump() -> None:
+                assert world.stdout is not None
+                for line in world.stdout:
+                    try:
+                        p = json.loads(line)
+                    except ValueError:
+                        continue
+                    progress.update(p["step"], p["stage2"], p["robots"], p["coverage"])
+
+            reader = threading.Thread(target=pump, daemon=True)
+            reader.start()
+            while world.poll() is None and not stop.is_set():
+                stop.wait(0.1)
+            if stop.is_set():
+                group.stop()
+                return None
+            reader.join(timeout=2)
+            if not group.wait(10.0):
+                group.stop()
+            code = world.returncode
+    finally:
+        group.stop()
+        for s, h in old.items():
+            signal.signal(s, h)
+    summary_path = out / "summary.json"
+    if not summary_path.exists():
+        tail = (out / "logs" / "world.log").read_text(errors="replace").strip().splitlines()
+        raise UsageError(f"the world exited with code {code} and no summary: "
+                         f"{tail[-1] if tail else 'no output'} (logs in {out / 'logs'})")
+    return json.loads(summary_path.read_text())
+
+
+# ------------------------------------------------------------------ parser
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="trigrid",
+        description="Decentralized multi-robot search of an unknown area on a triangular grid.",
+    )
+    sub = parser.add_subparsers(dest="verb", required=True)
+    run = sub.add_parser("run", help="run one search and record it",
+                         description="Run one search: stage 1 (grid consensus) then stage 2 "
+                         "(random search with the stop rule) on one map.")
+    run.add_argument("--map", help=f"map YAML file or embedded map ({', '.join(embedded_maps())}); "
+                     "default paper_like")
+    run.add_argument("--robots", type=int, help="number of robots (default 3)")
+    run.add_argument("--seed", type=int, help="random seed (default 0)")
+    run.add_argument("--side", type=float, help="grid side r (default: the map's)")
+    run.add_argument("--sensing-range", dest="sensing_range", type=float,
+                     help="rs (default: the map's)")
+    run.add_argument("--comm-range", dest="comm_range", type=float,
+                     help="rc, at least sqrt(3)*rs (default: the map's)")
+    run.add_argument("--policy", choices=["paper"], help="stage-2 policy (default paper)")
+    run.add_argument("--max-steps", dest="max_steps", type=int, help="give up after K steps")
+    run.add_argument("--frames", choices=["private", "shared"],
+                     help="private frames (default) or a shared debug frame")
+    run.add_argument("--consensus-tolerance", dest="consensus_tolerance", type=float)
+    run.add_argument("--agree-steps", dest="agree_steps", type=int)
+    run.add_argument("--message-loss", dest="message_loss", type=float,
+                     help="probability that the radio drops a message (seeded)")
+    run.add_argument("--comm-delay", dest="comm_delay", type=int, help="radio delay in steps")
+    run.add_argument("--params-file", help="YAML of run parameters (or a ROS parameter file)")
+    run.add_argument("--step-timeout", type=float, default=10.0,
+                     help="seconds the world waits for a robot before marking it lost")
+    run.add_argument("--out", help="output directory (default runs/<map>-n<N>-s<seed>-<time>)")
+    run.add_argument("--engine", choices=["ros", "direct"], default="ros",
+                     help="ros (default): real ROS nodes; direct: the same core, no DDS")
+    run.add_argument("--in-process", action="store_true",
+                     help="all ROS nodes in this one process (same results for a seed)")
+    run.add_argument("--quiet", action="store_true", help="no progress line")
+    run.set_defaults(func=cmd_run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except (UsageError, MapError, FileExistsError) as exc:
+        print(f"trigrid: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("trigrid: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

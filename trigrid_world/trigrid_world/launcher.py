@@ -1,0 +1,134 @@
+"""Starting a run's processes: a private ROS_DOMAIN_ID, the world and one process per robot.
+
+There is no `ros2 launch` in the wheels, so this is the launch file: it writes the ROS
+parameter file, starts the processes with a loopback-only DDS environment, and makes sure
+that none of them outlives the run.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import asdict
+from pathlib import Path
+
+import yaml
+
+from .params import RunParams
+
+DOMAIN_RANGE = range(1, 101)  # ids whose DDS ports stay clear of the ephemeral range
+LOCK_DIR = Path(tempfile.gettempdir()) / "trigrid-domains"
+
+
+@contextmanager
+def private_domain() -> Iterator[int]:
+    """Hold a ROS_DOMAIN_ID no other trigrid run on this machine holds, for the block."""
+    LOCK_DIR.mkdir(parents=True, exist_ok=True)
+    start = os.getpid() % len(DOMAIN_RANGE)
+    ids = list(DOMAIN_RANGE)
+    for did in ids[start:] + ids[:start]:
+        fd = os.open(LOCK_DIR / f"{did}.lock", os.O_CREAT | os.O_RDWR, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            continue
+        try:
+            yield did
+        finally:
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            os.close(fd)
+        return
+    raise RuntimeError("every ROS domain id 1-100 is held by another trigrid run")
+
+
+def ros_env(domain: int) -> dict[str, str]:
+    env = dict(os.environ)
+    root = Path(env.get("TRIGRID_ROOT", Path(__file__).resolve().parents[2]))
+    env.update(
+        ROS_DOMAIN_ID=str(domain),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        RMW_IMPLEMENTATION="rmw_fastrtps_cpp",
+        FASTRTPS_DEFAULT_PROFILES_FILE=str(root / "config" / "fastdds_loopback.xml"),
+        PYTHONUNBUFFERED="1",
+    )
+    return env
+
+
+def agent_parameters(params: RunParams) -> dict[str, object]:
+    return {
+        "seed": params.seed,
+        "side": params.side,
+        "consensus_tolerance": params.consensus_tolerance,
+        "agree_steps": params.agree_steps,
+        "team_size": params.robots,
+        "policy": params.policy,
+        "max_delay": params.comm_delay,
+    }
+
+
+def write_parameter_file(path: Path, params: RunParams, out_dir: Path,
+                         step_timeout: float) -> None:
+    """A standard ROS 2 parameter file for the world and every /robot_<i>/agent."""
+    world = asdict(params) | {"out_dir": str(out_dir), "step_timeout": step_timeout}
+    doc = {
+        "/world": {"ros__parameters": world},
+        "/**/agent": {"ros__parameters": agent_parameters(params)},
+    }
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+
+
+def world_command(param_file: Path) -> list[str]:
+    return [sys.executable, "-m", "trigrid_world.world_node",
+            "--ros-args", "--params-file", str(param_file)]
+
+
+def agent_command(param_file: Path, robot_id: int) -> list[str]:
+    return [sys.executable, "-m", "trigrid_agent.agent_node",
+            "--ros-args", "-r", f"__ns:=/robot_{robot_id}", "-p", f"robot_id:={robot_id}",
+            "--params-file", str(param_file)]
+
+
+class ProcessGroup:
+    """Children that are ended together: SIGINT, then SIGTERM, then SIGKILL."""
+
+    def __init__(self) -> None:
+        self.procs: dict[str, subprocess.Popen] = {}
+
+    def start(self, name: str, cmd: list[str], env: dict[str, str], log: Path,
+              stdout: int | None = None) -> subprocess.Popen:
+        log.parent.mkdir(parents=True, exist_ok=True)
+        with log.open("wb") as fh:
+            proc = subprocess.Popen(
+                cmd, env=env, stdin=subprocess.DEVNULL,
+                stdout=stdout if stdout is not None else fh, stderr=fh,
+                start_new_session=True,  # our signal handler decides when children stop
+            )
+        self.procs[name] = proc
+        return proc
+
+    def alive(self) -> list[str]:
+        return [n for n, p in self.procs.items() if p.poll() is None]
+
+    def wait(self, timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        while self.alive() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        return not self.alive()
+
+    def stop(self, grace: float = 2.0) -> None:
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            for name in self.alive():
+                try:
+                    os.killpg(self.procs[name].pid, sig)
+                except ProcessLookupError:
+                    pass
+            if self.wait(grace if sig != signal.SIGKILL else 5.0):
+                return

@@ -1,0 +1,1 @@
+"""Embedded maps (YAML); `paper_like` is the default."""

@@ -1,0 +1,428 @@
+"""The world model, pure: true poses, private frames, sensing, the radio, motion, coverage.
+
+The world runs the paper's discrete clock. `observation(i)` and `inbox(i)` are what robot i
+gets at the start of a step; `advance(replies)` relays what the robots sent (only to robots
+within rc, possibly lossy or delayed), applies their moves (a move whose straight segment
+leaves W is refused), and keeps score. Both engines, direct and ROS, call exactly these, in the
+same order, which is why they produce the same run.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Point
+
+from trigrid_agent.frames import Frame
+from trigrid_agent.grid import Grid, Label, heading_difference, neighbours, same_lattice
+from trigrid_agent.grid import Point as XY
+from trigrid_agent.messages import (
+    SEARCH,
+    Neighbour,
+    Observation,
+    RadioMessage,
+    SensedVertex,
+    StepReply,
+)
+
+from .mapfile import MapError, WorldMap
+
+FRAMES = ("private", "shared")
+COVER_TOL = 1e-2  # a robot within this many sides of a vertex of T^ has visited it
+# Robots on an agreed grid stand within about consensus_tolerance * diameter of its vertices,
+# so sensing and move lengths allow this slack (in sides) rather than exact distances.
+SLACK = 1e-3
+AGREED = 1e-4  # grids (radians, sides) this close are one grid for scoring
+MAX_ROBOTS = 200
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    robots: int = 3
+    seed: int = 0
+    frames: str = "private"
+    max_steps: int = 20000
+    message_loss: float = 0.0
+    comm_delay: int = 0
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.robots <= MAX_ROBOTS:
+            raise MapError(f"robots must be between 1 and {MAX_ROBOTS}, got {self.robots}")
+        if self.seed < 0:
+            raise MapError(f"seed must be a non-negative integer, got {self.seed}")
+        if self.frames not in FRAMES:
+            raise MapError(f"frames must be one of {FRAMES}, got {self.frames!r}")
+        if self.max_steps < 1:
+            raise MapError(f"max_steps must be at least 1, got {self.max_steps}")
+        if not 0.0 <= self.message_loss < 1.0:
+            raise MapError(f"message_loss must be in [0, 1), got {self.message_loss}")
+        if self.comm_delay < 0:
+            raise MapError(f"comm_delay must be >= 0 steps, got {self.comm_delay}")
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """Ground truth after a step, world frame (what WorldState carries)."""
+
+    step: int
+    robot_ids: tuple[int, ...]
+    positions: tuple[XY, ...]
+    stages: tuple[int, ...]
+    lost: tuple[bool, ...]
+    grid_theta: tuple[float, ...]
+    grid_q: tuple[XY, ...]
+    theta_spread: float
+    q_spread: float
+    vertices: int
+    visited: int
+    coverage: float
+
+
+def random_starts(wmap: WorldMap, n: int, rng: np.random.Generator) -> list[XY]:
+    """n points in W whose radio graph is connected (Assumption 2.3 at k = 0).
+
+    Each new robot is drawn uniformly in the disk of radius rc around a random earlier one,
+    at least half a side from every other robot.
+    """
+    minx, miny, maxx, maxy = wmap.free.bounds
+    free = wmap.free
+    pts: list[XY] = []
+    for _ in range(100_000):
+        p = (float(rng.uniform(minx, maxx)), float(rng.uniform(miny, maxy)))
+        if free.covers(Point(p)):
+            pts.append(p)
+            break
+    if not pts:
+        raise MapError("could not place a robot in the free space: is the region too thin?")
+    sep = 0.5 * wmap.side
+    tries = 0
+    while len(pts) < n:
+        tries += 1
+        if tries > 20_000 * n:
+            raise MapError(f"could not place {n} robots within comm range of each other in W: "
+                           "use fewer robots, a larger region or a larger comm_range")
+        c = pts[int(rng.integers(len(pts)))]
+        r = wmap.comm_range * 0.95 * math.sqrt(float(rng.uniform()))
+        a = float(rng.uniform(0.0, 2.0 * math.pi))
+        p = (c[0] + r * math.cos(a), c[1] + r * math.sin(a))
+        if not free.covers(Point(p)):
+            continue
+        if any(math.hypot(p[0] - o[0], p[1] - o[1]) < sep for o in pts):
+            continue
+        pts.append(p)
+    return pts
+
+
+@dataclass
+class World:
+    wmap: WorldMap
+    config: WorldConfig
+    k: int = 0
+    positions: dict[int, XY] = field(default_factory=dict)
+    frames: dict[int, Frame] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        cfg = self.config
+        rng = np.random.default_rng([cfg.seed, 0])
+        self._loss_rng = np.random.default_rng([cfg.seed, 0, 1])
+        self.robot_ids = list(range(1, cfg.robots + 1))
+        if self.wmap.start is not None:
+            if len(self.wmap.start) < cfg.robots:
+                raise MapError(f"the map gives {len(self.wmap.start)} start points but "
+                               f"{cfg.robots} robots were asked for: add starts or use fewer")
+            starts = list(self.wmap.start[: cfg.robots])
+        else:
+            starts = random_starts(self.wmap, cfg.robots, rng)
+        for i, p in zip(self.robot_ids, starts, strict=True):
+            self.positions[i] = p
+            if cfg.frames == "private":
+                # an odometry frame: origin where the robot woke up, a heading it never learns
+                self.frames[i] = Frame(float(rng.uniform(0.0, 2.0 * math.pi)), p[0], p[1])
+            else:
+                self.frames[i] = Frame(0.0, 0.0, 0.0)
+        self.live: set[int] = set(self.robot_ids)
+        self.lost_at: dict[int, int] = {}
+        self.grids: dict[int, Grid] = {}          # each robot's grid, own frame, for sensing
+        self.stages: dict[int, int] = {i: 0 for i in self.robot_ids}
+        self.stopped: dict[int, bool] = {i: False for i in self.robot_ids}
+        self.moved: dict[int, bool] = {i: False for i in self.robot_ids}
+        self.trajectory: dict[int, list[XY]] = {i: [self.positions[i]] for i in self.robot_ids}
+        self.path_length: dict[int, float] = {i: 0.0 for i in self.robot_ids}
+        self._mail: dict[int, dict[int, list[RadioMessage]]] = {}
+        self.radio_sent = 0
+        self.radio_delivered = 0
+        self.consensus_steps: int | None = None
+        self.complete_step: int | None = None
+        self.reference: Grid | None = None        # the common grid, world frame
+        self.vertices: set[Label] = set()         # T^
+        self.visited: set[Label] = set()
+        self.visits: dict[int, set[Label]] = {i: set() for i in self.robot_ids}
+        self.first_visits: dict[int, int] = {i: 0 for i in self.robot_ids}
+        self._pending_visits: list[tuple[int, XY]] = []
+        self._stopped_run = 0
+        self.done = False
+        self.end_reason = ""
+
+    # ---------------------------------------------------------- what robots get
+    def _world_grid(self, i: int) -> Grid | None:
+        g = self.grids.get(i)
+        if g is None:
+            return None
+        f = self.frames[i]
+        qx, qy = f.to_world(g.q)
+        return Grid(f.angle_to_world(g.theta), qx, qy, g.side)
+
+    def neighbours_of(self, i: int) -> list[Neighbour]:
+        p = self.positions[i]
+        f = self.frames[i]
+        out = []
+        for j in sorted(self.live):
+            if j == i:
+                continue
+            q = self.positions[j]
+            d = math.hypot(q[0] - p[0], q[1] - p[1])
+            if d <= self.wmap.comm_range * (1 + 1e-12):
+                valid = d > 1e-9 * self.wmap.side
+                bearing = math.atan2(q[1] - p[1], q[0] - p[0]) if valid else 0.0
+                b = f.angle_from_world(bearing)
+                out.append(Neighbour(j, d, (b + math.pi) % (2 * math.pi) - math.pi, valid))
+        return out
+
+    def sense(self, i: int) -> list[SensedVertex]:
+        """Vertices of robot i's current grid within rs (and always its six neighbours)."""
+        g = self._world_grid(i)
+        if g is None:
+            return []
+        p = self.positions[i]
+        reach = max(self.wmap.sensing_range, self.wmap.side) + SLACK * self.wmap.side
+        labels = list(g.labels_within(p, reach))
+        if not labels:
+            return []
+        pts = np.array([g.vertex(lb) for lb in labels])
+        free = shapely.covers(self.wmap.free, shapely.points(pts))
+        segs = shapely.linestrings([[p, tuple(v)] for v in pts])
+        same = np.hypot(pts[:, 0] - p[0], pts[:, 1] - p[1]) < 1e-12
+        reachable = free & (same | shapely.covers(self.wmap.free, segs))
+        f = self.frames[i]
+        out = []
+        for v, fr, rc in zip(pts.tolist(), free.tolist(), reachable.tolist(), strict=True):
+            x, y = f.from_world((v[0], v[1]))
+            out.append(SensedVertex(x, y, bool(fr), bool(rc)))
+        return out
+
+    def observation(self, i: int) -> Observation:
+        x, y = self.frames[i].from_world(self.positions[i])
+        return Observation(
+            step=self.k,
+            robot_id=i,
+            x=x,
+            y=y,
+            moved=self.moved[i],
+            neighbours=tuple(self.neighbours_of(i)),
+            sensed=tuple(self.sense(i)),
+            finished=self.done,
+        )
+
+    def inbox(self, i: int) -> list[RadioMessage]:
+        return list(self._mail.get(self.k, {}).get(i, []))
+
+    # ------------------------------------------------------------- a step
+    def advance(self, replies: dict[int, StepReply]) -> None:
+        if self.done:
+            raise RuntimeError("the run is over")
+        missing = self.live - set(replies)
+        if missing:
+            raise RuntimeError(f"no reply from robots {sorted(missing)} at step {self.k}")
+        self._mail.pop(self.k, None)
+        self._relay(replies)
+        for i in sorted(self.live):
+            self._apply(i, replies[i])
+        self.k += 1
+        self._score()
+
+    def _relay(self, replies: dict[int, StepReply]) -> None:
+        due = self.k + 1 + self.config.comm_delay
+        loss = self.config.message_loss
+        for i in sorted(self.live):
+            near = {n.id for n in self.neighbours_of(i) if n.bearing_valid}
+            for m in replies[i].outbox:
+                if m.sender != i:
+                    raise RuntimeError(f"robot {i} sent a message as robot {m.sender}")
+                self.radio_sent += 1
+                if m.receiver not in near:
+                    continue  # out of range or co-located: the radio does not carry it
+                if loss > 0.0 and float(self._loss_rng.uniform()) < loss:
+                    continue
+                self._mail.setdefault(due, {}).setdefault(m.receiver, []).append(m)
+                self.radio_delivered += 1
+
+    def _apply(self, i: int, reply: StepReply) -> None:
+        move, status = reply.move, reply.status
+        if move.robot_id != i or move.step != self.k:
+            raise RuntimeError(f"robot {i} replied for robot {move.robot_id} step {move.step}")
+        self.grids[i] = Grid(move.theta, move.qx, move.qy, self.wmap.side)
+        self.stages[i] = status.stage
+        self.stopped[i] = status.stopped
+        p = self.positions[i]
+        t = self.frames[i].to_world((move.tx, move.ty))
+        d = math.hypot(t[0] - p[0], t[1] - p[1])
+        ok = (
+            1e-12 < d <= max(self.wmap.sensing_range, self.wmap.side) + SLACK * self.wmap.side
+            and self.wmap.free.covers(LineString([p, t]))
+        )
+        if ok:
+            self.positions[i] = t
+            self.path_length[i] += d
+        self.moved[i] = ok
+        self.trajectory[i].append(self.positions[i])
+        if status.stage == SEARCH:
+            self._pending_visits.append((i, self.positions[i]))
+
+    def _score(self) -> None:
+        if self.consensus_steps is None and self._agreed():
+            self.consensus_steps = self.k
+            self._build_vertex_set()
+        if self.reference is not None:
+            for i, p in self._pending_visits:
+                lb = self.reference.label(p)
+                v = self.reference.vertex(lb)
+                near = math.hypot(v[0] - p[0], v[1] - p[1]) <= COVER_TOL * self.wmap.side
+                if lb in self.vertices and near:
+                    self.visits[i].add(lb)
+                    if lb not in self.visited:
+                        self.visited.add(lb)
+                        self.first_visits[i] += 1
+            self._pending_visits.clear()
+            if self.complete_step is None and self.visited >= self.vertices:
+                self.complete_step = self.k
+                self._end("complete")
+                return
+        if self.live and all(self.stopped[i] for i in self.live):
+            self._stopped_run += 1
+        else:
+            self._stopped_run = 0
+        if self._stopped_run > 2 + self.config.comm_delay:
+            self._end("all robots stopped before the search was complete")
+        elif not self.live:
+            self._end("every robot was lost")
+        elif self.k >= self.config.max_steps:
+            self._end(f"max_steps ({self.config.max_steps}) reached")
+
+    def _agreed(self) -> bool:
+        """Stage 1 is over: every live robot is in stage 2, all on one grid."""
+        if not self.live or any(self.stages[i] != SEARCH for i in self.live):
+            return False
+        grids = [self._world_grid(i) for i in sorted(self.live)]
+        ref = grids[0]
+        return ref is not None and all(
+            g is not None and same_lattice(ref, g, AGREED) for g in grids[1:])
+
+    def _end(self, reason: str) -> None:
+        self.done = True
+        self.end_reason = reason
+
+    def _build_vertex_set(self) -> None:
+        """T^: vertices of the common grid in W reachable along free edges from the robots."""
+        ref_id = min(self.live)
+        ref = self._world_grid(ref_id)
+        assert ref is not None
+        self.reference = ref
+        free = self.wmap.free
+        tol = COVER_TOL * self.wmap.side
+        roots = []
+        for i in sorted(self.live):
+            p = self.positions[i]
+            lb = ref.label(p)
+            v = ref.vertex(lb)
+            if math.hypot(v[0] - p[0], v[1] - p[1]) <= tol and free.covers(Point(v)):
+                roots.append(lb)
+        seen: set[Label] = set(roots)
+        queue = deque(roots)
+        while queue:
+            u = queue.popleft()
+            pu = ref.vertex(u)
+            for w in neighbours(u):
+                if w in seen:
+                    continue
+                pw = ref.vertex(w)
+                if free.covers(Point(pw)) and free.covers(LineString([pu, pw])):
+                    seen.add(w)
+                    queue.append(w)
+        self.vertices = seen
+
+    # ------------------------------------------------------------ robot loss
+    def mark_lost(self, i: int) -> None:
+        if i in self.live:
+            self.live.discard(i)
+            self.lost_at[i] = self.k
+
+    def rejoin(self, i: int) -> None:
+        if i in self.lost_at:
+            self.live.add(i)
+            del self.lost_at[i]
+
+    # ----------------------------------------------------------- reporting
+    def snapshot(self) -> Snapshot:
+        ids = tuple(self.robot_ids)
+        grids = {i: self._world_grid(i) for i in ids}
+        live_grids = [g for i, g in grids.items() if g is not None and i in self.live]
+        tspread = qspread = 0.0
+        for a in range(len(live_grids)):
+            for b in range(a + 1, len(live_grids)):
+                dt, dq = live_grids[a].distance_to(live_grids[b])
+                tspread, qspread = max(tspread, dt), max(qspread, dq)
+        n = len(self.vertices)
+        return Snapshot(
+            step=self.k,
+            robot_ids=ids,
+            positions=tuple(self.positions[i] for i in ids),
+            stages=tuple(self.stages[i] for i in ids),
+            lost=tuple(i not in self.live for i in ids),
+            grid_theta=tuple((g.theta if g else 0.0) for g in grids.values()),
+            grid_q=tuple((g.q if g else (0.0, 0.0)) for g in grids.values()),
+            theta_spread=tspread,
+            q_spread=qspread,
+            vertices=n,
+            visited=len(self.visited),
+            coverage=(len(self.visited) / n) if n else 0.0,
+        )
+
+    def grid_spread(self) -> float:
+        """Largest heading disagreement of any live robot's grid with the common grid."""
+        if self.reference is None:
+            return math.nan
+        return max(
+            (heading_difference(g.theta, self.reference.theta)
+             for i in self.live if (g := self._world_grid(i)) is not None),
+            default=0.0,
+        )
+
+    def summary(self) -> dict:
+        complete = self.complete_step is not None
+        search = (self.complete_step - self.consensus_steps) if (
+            complete and self.consensus_steps is not None) else None
+        return {
+            "map": self.wmap.name,
+            "robots": self.config.robots,
+            "seed": self.config.seed,
+            "frames": self.config.frames,
+            "vertices": len(self.vertices),
+            "consensus_steps": self.consensus_steps,
+            "search_steps": search,
+            "steps": self.k,
+            "complete": complete,
+            "end_reason": self.end_reason,
+            "covered_vertices": len(self.visited),
+            "robot_ids": list(self.robot_ids),
+            "visited_vertices": [len(self.visits[i]) for i in self.robot_ids],
+            "first_visits": [self.first_visits[i] for i in self.robot_ids],
+            "path_lengths": [round(self.path_length[i], 9) for i in self.robot_ids],
+            "lost": {str(i): k for i, k in sorted(self.lost_at.items())},
+            "radio_sent": self.radio_sent,
+            "radio_delivered": self.radio_delivered,
+            "grid_heading_spread": self.grid_spread(),
+        }

@@ -1,0 +1,291 @@
+"""The world node: runs the clock, is the radio, simulates sensing and motion, records the run.
+
+Each step it publishes every live robot's observation and radio inbox, waits for each robot's
+move, outbox and state (robots that miss `step_timeout` are marked lost), then advances the
+pure World. Every message it sends or receives goes to the bag byte for byte: it subscribes
+raw, records, then deserializes; it serializes once, records, then publishes the same bytes.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import fields
+from pathlib import Path
+
+import rclpy
+from builtin_interfaces.msg import Time as TimeMsg
+from geometry_msgs.msg import Point32, Polygon
+from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message, serialize_message
+from std_msgs.msg import Header
+
+from trigrid_agent import convert, topics
+from trigrid_agent.messages import StepReply
+from trigrid_msgs import msg as tm
+
+from .mapfile import MapError
+from .params import RunParams
+from .recorder import BagRecorder
+from .world import World
+
+Progress = Callable[[World], None]
+
+
+def _polygon(poly) -> Polygon:
+    return Polygon(points=[Point32(x=float(x), y=float(y), z=0.0)
+                           for x, y in list(poly.exterior.coords)[:-1]])
+
+
+class WorldNode(Node):
+    def __init__(self, params: RunParams | None = None, out_dir: str | Path | None = None, *,
+                 context: Context | None = None, progress: Progress | None = None) -> None:
+        super().__init__("world", context=context)
+        base = params or RunParams()
+        for f in fields(RunParams):
+            self.declare_parameter(f.name, getattr(base, f.name))
+        self.declare_parameter("out_dir", str(out_dir) if out_dir else "trigrid_run")
+        self.declare_parameter("step_timeout", 10.0)
+        self.declare_parameter("ready_timeout", 120.0)
+        values = {f.name: self.get_parameter(f.name).value for f in fields(RunParams)}
+        self.params = RunParams.from_mapping(values)
+        self.out_dir = Path(self.get_parameter("out_dir").value)
+        self.step_timeout = float(self.get_parameter("step_timeout").value)
+        self.ready_timeout = float(self.get_parameter("ready_timeout").value)
+        self.progress = progress
+
+        wmap = self.params.world_map()
+        self.params = self.params.resolved(wmap)
+        self.world = World(wmap, self.params.world_config())
+        self.finished = False
+        self.error: str | None = None
+        self.summary: dict | None = None
+
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        self.bag = BagRecorder(self.out_dir / "bag")
+        self._pubs: dict[str, object] = {}
+        self._ready: set[int] = set()
+        self._replies: dict[int, dict[str, object]] = {}
+        self._started = time.monotonic()
+        self._step_started = 0.0
+        self._running = False
+
+        q, latched = topics.STEP_QOS, topics.LATCHED_QOS
+        self._publisher(tm.RunInfo, topics.RUN_INFO, latched)
+        self._publisher(tm.WorldState, topics.WORLD_STATE, q)
+        self._publisher(tm.RunSummary, topics.SUMMARY, latched)
+        for i in self.world.robot_ids:
+            self._publisher(tm.Observation, topics.observation(i), q)
+            self._publisher(tm.RadioBatch, topics.inbox(i), q)
+            for kind, mtype, name in (
+                ("move", tm.MoveCommand, topics.move(i)),
+                ("outbox", tm.RadioBatch, topics.outbox(i)),
+                ("state", tm.RobotState, topics.state(i)),
+            ):
+                self.bag.add_topic(name, _type_name(mtype), q)
+                self.create_subscription(
+                    mtype, name, self._receiver(i, kind, name, mtype), q, raw=True
+                )
+        self._send(topics.RUN_INFO, self._run_info())
+        self._timer = self.create_timer(0.05, self._tick)
+
+    # ----------------------------------------------------------- plumbing
+    def _publisher(self, mtype: type, name: str, qos) -> None:
+        self._pubs[name] = self.create_publisher(mtype, name, qos)
+        self.bag.add_topic(name, _type_name(mtype), qos)
+
+    def _send(self, name: str, msg: object) -> None:
+        data = serialize_message(msg)
+        self.bag.write(name, data)
+        self._pubs[name].publish(data)  # type: ignore[attr-defined]
+
+    def _header(self) -> Header:
+        ns = time.time_ns()
+        return Header(stamp=TimeMsg(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000),
+                      frame_id="world")
+
+    def _receiver(self, i: int, kind: str, name: str, mtype: type) -> Callable[[bytes], None]:
+        def callback(data: bytes) -> None:
+            self.bag.write(name, data)
+            msg = deserialize_message(data, mtype)
+            if kind == "state" and msg.stage == tm.RobotState.READY:
+                self._ready.add(i)
+                return
+            if not self._running or msg.step != self.world.k or i not in self.world.live:
+                return
+            self._replies.setdefault(i, {})[kind] = msg
+            self._maybe_advance()
+
+        return callback
+
+    # ------------------------------------------------------------ the clock
+    def _tick(self) -> None:
+        if self.finished:
+            return
+        now = time.monotonic()
+        if not self._running:
+            if self._all_connected():
+                self.get_logger().info(
+                    f"{len(self._ready)} robots ready after {now - self._started:.1f} s; "
+                    "starting the clock")
+                self._running = True
+                self._send_step()
+            elif now - self._started > self.ready_timeout:
+                missing = sorted(set(self.world.robot_ids) - self._ready)
+                self._fail(f"robots {missing} did not come up within {self.ready_timeout:.0f} s")
+            return
+        if now - self._step_started > self.step_timeout:
+            late = sorted(i for i in self.world.live if len(self._replies.get(i, {})) < 3)
+            for i in late:
+                self.get_logger().warning(
+                    f"robot {i} missed the {self.step_timeout:.1f} s deadline at step "
+                    f"{self.world.k}: marked lost")
+                self.world.mark_lost(i)
+            self._maybe_advance()
+
+    def _all_connected(self) -> bool:
+        if self._ready != set(self.world.robot_ids):
+            return False
+        for i in self.world.robot_ids:
+            for name in (topics.observation(i), topics.inbox(i)):
+                if self._pubs[name].get_subscription_count() < 1:  # type: ignore[attr-defined]
+                    return False
+        return True
+
+    def _send_step(self) -> None:
+        self._replies = {}
+        self._step_started = time.monotonic()
+        for i in sorted(self.world.live):
+            obs = convert.observation_to_msg(self.world.observation(i))
+            obs.header = self._header()
+            self._send(topics.inbox(i), convert.batch_to_msg(self.world.k, i, self.world.inbox(i)))
+            self._send(topics.observation(i), obs)
+
+    def _maybe_advance(self) -> None:
+        if any(len(self._replies.get(i, {})) < 3 for i in self.world.live):
+            return
+        replies = {
+            i: StepReply(
+                convert.move_from_msg(r["move"]),  # type: ignore[arg-type]
+                tuple(convert.batch_from_msg(r["outbox"])),  # type: ignore[arg-type]
+                convert.status_from_msg(r["state"]),  # type: ignore[arg-type]
+            )
+            for i, r in self._replies.items() if i in self.world.live
+        }
+        self.world.advance(replies)
+        self._send(topics.WORLD_STATE, self._world_state())
+        if self.progress is not None:
+            self.progress(self.world)
+        if self.world.done:
+            self._finish()
+        else:
+            self._send_step()
+
+    # ------------------------------------------------------------- the end
+    def _finish(self) -> None:
+        summary = self.world.summary()
+        summary.update(policy=self.params.policy, bag=str(self.out_dir / "bag"),
+                       wall_time_s=round(time.monotonic() - self._started, 3),
+                       engine="ros", params=json.loads(self.params.to_json()))
+        self.summary = summary
+        text = json.dumps(summary, indent=2, sort_keys=True)
+        self._send(topics.SUMMARY, tm.RunSummary(header=self._header(),
+                                                 complete=summary["complete"], summary_json=text))
+        for i in self.world.robot_ids:
+            self._send(topics.observation(i), tm.Observation(
+                header=self._header(), step=self.world.k, robot_id=i, finished=True))
+        self.bag.close()
+        (self.out_dir / "summary.json").write_text(text + "\n")
+        self.finished = True
+
+    def _fail(self, why: str) -> None:
+        self.error = why
+        self.get_logger().error(why)
+        self.bag.close()
+        self.finished = True
+
+    def close(self) -> None:
+        """Finalize the bag if the run ends early (a signal, an error)."""
+        if not self.bag.closed:
+            self.bag.close()
+
+    # ------------------------------------------------------------ messages
+    def _run_info(self) -> tm.RunInfo:
+        wmap = self.world.wmap
+        return tm.RunInfo(
+            header=self._header(),
+            map_name=wmap.name,
+            map_yaml=wmap.text,
+            boundary=_polygon(wmap.boundary),
+            obstacles=[_polygon(o) for o in wmap.obstacles],
+            side=wmap.side,
+            sensing_range=wmap.sensing_range,
+            comm_range=wmap.comm_range,
+            robots=self.params.robots,
+            seed=self.params.seed,
+            policy=self.params.policy,
+            frames=self.params.frames,
+            config_json=self.params.to_json(),
+        )
+
+    def _world_state(self) -> tm.WorldState:
+        s = self.world.snapshot()
+        return tm.WorldState(
+            header=self._header(),
+            step=s.step,
+            robot_ids=list(s.robot_ids),
+            positions=[convert.point(x, y) for x, y in s.positions],
+            stages=bytes(s.stages),
+            lost=list(s.lost),
+            grid_theta=list(s.grid_theta),
+            grid_q=[convert.point(x, y) for x, y in s.grid_q],
+            theta_spread=s.theta_spread,
+            q_spread=s.q_spread,
+            vertices=s.vertices,
+            visited=s.visited,
+            coverage=s.coverage,
+        )
+
+
+def _type_name(mtype: type) -> str:
+    module = mtype.__module__.split(".")[0]
+    return f"{module}/msg/{mtype.__name__}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    rclpy.init(args=argv if argv is not None else sys.argv)
+    node = None
+    try:
+        def progress(world: World) -> None:
+            s = world.snapshot()
+            print(json.dumps({"step": s.step, "stage2": sum(st == 2 for st in s.stages),
+                              "robots": len(world.live), "coverage": round(s.coverage, 4)}),
+                  flush=True)
+
+        node = WorldNode(progress=progress)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not node.finished:
+            executor.spin_once(timeout_sec=0.1)
+        if node.error:
+            print(f"world: {node.error}", file=sys.stderr)
+            return 1
+        return 0 if node.summary and node.summary["complete"] else 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 130
+    except (MapError, FileExistsError) as exc:
+        print(f"world: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
