@@ -1,0 +1,95 @@
+"""Study of Theorems 3.1 and 3.2: many random runs on random maps with obstacles.
+
+    . scripts/env.sh && python bench/study.py --runs 1000 [--jobs 2] [--seed 0]
+
+Each run draws a random map (random_maps.py), a team size 1..15 and a seed, runs the direct
+engine, and records whether stage 1 reached one grid and stage 2 visited all of T^. Prints
+the failures (expected: none) and the distribution of steps to consensus and to complete search.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+
+def one(task: tuple[int, int]) -> dict:
+    from trigrid_agent.robot import Robot, RobotParams
+    from trigrid_world.mapfile import MapError, parse
+    from trigrid_world.random_maps import random_map_text
+    from trigrid_world.world import World, WorldConfig
+
+    base, index = task
+    rng = np.random.default_rng([base, index])
+    while True:
+        text = random_map_text(rng, f"random-{base}-{index}")
+        try:
+            wmap = parse(text, "random")
+        except MapError:
+            continue
+        n = int(rng.integers(1, 16))
+        seed = int(rng.integers(1_000_000))
+        try:
+            world = World(wmap, WorldConfig(robots=n, seed=seed, max_steps=50_000))
+        except MapError:
+            continue  # the team does not fit: draw another map
+        break
+    robots = {i: Robot(i, RobotParams(side=wmap.side, team_size=n), seed)
+              for i in world.robot_ids}
+    while not world.done:
+        world.advance({i: robots[i].step(world.observation(i), world.inbox(i))
+                       for i in sorted(world.live)})
+    s = world.summary()
+    return {"index": index, "robots": n, "seed": seed, "vertices": s["vertices"],
+            "consensus_steps": s["consensus_steps"], "search_steps": s["search_steps"],
+            "complete": s["complete"], "end_reason": s["end_reason"],
+            "map": text if not s["complete"] else None}
+
+
+def quantiles(xs: list[int]) -> str:
+    if not xs:
+        return "-"
+    q = np.percentile(xs, [0, 25, 50, 75, 90, 100])
+    return "min {:.0f}  q25 {:.0f}  median {:.0f}  q75 {:.0f}  q90 {:.0f}  max {:.0f}".format(*q)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=1000)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--json", help="write every run's record to this file")
+    args = ap.parse_args()
+    t0 = time.monotonic()
+    results = []
+    with ProcessPoolExecutor(args.jobs) as pool:
+        for r in pool.map(one, [(args.seed, i) for i in range(args.runs)], chunksize=4):
+            results.append(r)
+            if len(results) % 25 == 0 or len(results) == args.runs:
+                el = time.monotonic() - t0
+                eta = el / len(results) * (args.runs - len(results))
+                print(f"\r{len(results)}/{args.runs} runs, {el:.0f} s, eta {eta:.0f} s",
+                      end="", file=sys.stderr, flush=True)
+    print(file=sys.stderr)
+    failed = [r for r in results if not r["complete"]]
+    print(f"runs: {len(results)}  wall time: {time.monotonic() - t0:.0f} s  jobs: {args.jobs}")
+    print(f"failures: {len(failed)}")
+    for r in failed[:10]:
+        print(f"  run {r['index']}: {r['robots']} robots, seed {r['seed']}: {r['end_reason']}")
+    print(f"|T^|:            {quantiles([r['vertices'] for r in results])}")
+    agreed = [r["consensus_steps"] for r in results if r["consensus_steps"] is not None]
+    print(f"consensus steps: {quantiles(agreed)}")
+    print(f"search steps:    {quantiles([r['search_steps'] for r in results if r['complete']])}")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(results, fh, indent=1)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
