@@ -9,6 +9,7 @@ import subprocess
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rosbags.rosbag2 import Reader
@@ -19,6 +20,7 @@ from trigrid_agent.agent_node import AgentNode
 from trigrid_world import engine
 from trigrid_world.launcher import agent_parameters
 from trigrid_world.params import RunParams
+from trigrid_world.random_maps import random_map
 from trigrid_world.world_node import WorldNode
 
 
@@ -64,9 +66,16 @@ def check_against_direct(out: Path, params: RunParams, summary: dict) -> None:
     assert states[-1].visited == states[-1].vertices == want["vertices"]
 
 
-@pytest.mark.parametrize("map_name,robots,seed", [("paper_like", 3, 0), ("corridors", 4, 5)])
+@pytest.mark.parametrize("map_name,robots,seed", [
+    ("paper_like", 3, 0), ("corridors", 4, 5), ("paper_like", 7, 9), ("random:3", 5, 1),
+    ("random:8", 3, 4),
+])
 def test_in_process_run_completes_and_matches_direct_engine(ros_context, tmp_path, map_name,
                                                             robots, seed):
+    if map_name.startswith("random:"):
+        text = random_map(np.random.default_rng(int(map_name[7:]))).text
+        map_name = str(tmp_path / "random.yaml")
+        Path(map_name).write_text(text)
     params = RunParams(map=map_name, robots=robots, seed=seed)
     world = WorldNode(params, tmp_path, context=ros_context)
     resolved = world.params

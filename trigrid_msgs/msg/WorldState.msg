@@ -9,6 +9,9 @@ float64[] grid_theta          # each robot's grid heading, world frame
 geometry_msgs/Point[] grid_q  # each robot's grid vertex, world frame
 float64 theta_spread          # max pairwise heading disagreement (60 degree aware), radians
 float64 q_spread              # max pairwise grid disagreement, metres
+uint32[] first_visits         # per robot: vertices of T^ it was first to visit
+float64[] path_lengths        # per robot: metres travelled so far
+string[] events               # what happened at this step (a robot lost, rejoined, ...)
 uint32 vertices               # |T^| once known, else 0
 uint32 visited                # visited vertices of T^
 float64 coverage              # visited / vertices, 0 until known

@@ -133,6 +133,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     progress.close()
     if summary is None:
         return 1
+    if not args.no_plot and summary.get("bag"):
+        from .bagfile import read
+        from .plots import trajectories_figure
+
+        summary["trajectories_png"] = str(
+            trajectories_figure(read(summary["bag"]), out / "trajectories.png"))
     _print_summary(summary, out)
     if summary.get("interrupted"):
         return 130
@@ -145,7 +151,8 @@ def _print_summary(s: dict, out: Path) -> None:
     print(f"  |T^| = {s['vertices']} vertices, consensus after {s['consensus_steps']} steps, "
           f"search {search} steps, complete: {s['complete']} ({s['end_reason']})")
     print(f"  path lengths: {', '.join(f'{x:.1f}' for x in s['path_lengths'])}")
-    print(f"  wrote {out / 'summary.json'}" + (f" and the bag {s['bag']}" if s.get("bag") else ""))
+    print(f"  wrote {out / 'summary.json'}" + (f", the bag {s['bag']}" if s.get("bag") else "")
+          + (f" and {s['trajectories_png']}" if s.get("trajectories_png") else ""))
 
 
 def _write_summary(out: Path, summary: dict) -> None:
@@ -155,17 +162,21 @@ def _write_summary(out: Path, summary: dict) -> None:
 
 def _run_direct(params: RunParams, out: Path, progress: ProgressLine) -> dict:
     from . import engine
+    from .run_record import DirectRecorder
 
     t0 = time.monotonic()
-
-    def on_step(world, _replies) -> None:
+    world, robots = engine.build(params)
+    recorder = DirectRecorder(out / "bag", world, params)
+    while not world.done:
+        ex = engine.step(world, robots)
+        recorder.step(world, ex.observations, ex.inboxes, ex.replies)
         s = world.snapshot()
         progress.update(s.step, sum(st == 2 for st in s.stages), len(world.live), s.coverage)
-
-    world = engine.run(params, on_step)
-    summary = world.summary() | {"policy": params.policy, "bag": None, "engine": "direct",
+    summary = world.summary() | {"policy": params.policy, "bag": str(out / "bag"),
+                                 "engine": "direct",
                                  "wall_time_s": round(time.monotonic() - t0, 3),
                                  "params": json.loads(params.to_json())}
+    recorder.close(summary)
     _write_summary(out, summary)
     return summary
 
@@ -318,8 +329,71 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--in-process", action="store_true",
                      help="all ROS nodes in this one process (same results for a seed)")
     run.add_argument("--quiet", action="store_true", help="no progress line")
+    run.add_argument("--no-plot", action="store_true",
+                     help="do not draw trajectories.png beside the bag")
     run.set_defaults(func=cmd_run)
+
+    ins = sub.add_parser("inspect", help="summarize a recorded run from its bag",
+                         description="Read a run's bag (its directory or .mcap) and report it.")
+    ins.add_argument("bag", help="a run's bag directory, or its .mcap file")
+    ins.add_argument("--json", action="store_true", help="machine-readable output")
+    ins.add_argument("--plot", metavar="DIR",
+                     help="also draw Fig. 2, Fig. 3, coverage and consensus pictures in DIR")
+    ins.set_defaults(func=cmd_inspect)
+
+    sw = sub.add_parser("sweep", help="search duration vs number of robots (Fig. 4)",
+                        description="Run --trials seeds for each robot count; resumable.")
+    sw.add_argument("--map", help="map file or embedded map (default paper_like)")
+    sw.add_argument("--robots", default="1,2,3,4,5,6,7,8,9,10,11,12",
+                    help="comma-separated robot counts (default 1..12)")
+    sw.add_argument("--trials", type=int, default=20, help="seeds per robot count (default 20)")
+    sw.add_argument("--first-seed", type=int, default=0, help="seeds are first..first+trials-1")
+    sw.add_argument("--policy", choices=["paper"], default="paper")
+    sw.add_argument("--engine", choices=["direct", "ros"], default="direct",
+                    help="direct (default) or ros (each run with in-process ROS nodes)")
+    sw.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
+    sw.add_argument("--params-file", help="YAML of other run parameters")
+    sw.add_argument("--out", default="runs/sweep", help="directory for sweep.csv and sweep.png")
+    sw.add_argument("--quiet", action="store_true")
+    sw.set_defaults(func=cmd_sweep)
     return parser
+
+
+def cmd_inspect(args: argparse.Namespace) -> int:
+    from .bagfile import BagError
+    from .inspect import inspect
+
+    try:
+        print(inspect(args.bag, as_json=args.json, plot_dir=args.plot))
+    except BagError as exc:
+        raise UsageError(str(exc)) from None
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .plots import sweep_figure
+    from .sweep import SweepError, default_jobs, sweep, table
+
+    try:
+        counts = [int(x) for x in str(args.robots).split(",") if x.strip()]
+    except ValueError:
+        raise UsageError(
+            f"--robots must be comma-separated integers, got {args.robots!r}") from None
+    ns = argparse.Namespace(params_file=args.params_file, map=args.map, policy=args.policy)
+    base = validate(replace(params_from_args(ns), robots=max(counts, default=1)))
+    out = Path(args.out)
+    t0 = time.monotonic()
+    try:
+        rows = sweep(base, counts, args.trials, out, args.engine, args.jobs or default_jobs(),
+                     args.first_seed, args.quiet)
+    except SweepError as exc:
+        raise UsageError(str(exc)) from None
+    png = sweep_figure(rows, out / "sweep.png",
+                       f"Search duration vs number of robots — {Path(base.map).stem}, "
+                       f"{args.trials} seeds each")
+    print(table(rows))
+    print(f"{len(rows)} runs in {time.monotonic() - t0:.0f} s; wrote {out / 'sweep.csv'} and {png}")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:

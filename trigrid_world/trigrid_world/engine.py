@@ -7,14 +7,25 @@ run the ROS path gives for the same parameters; sweeps and tests use it for spee
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
-from trigrid_agent.messages import StepReply
+from trigrid_agent.messages import Observation, RadioMessage, StepReply
 from trigrid_agent.robot import Robot
 
 from .params import RunParams
 from .world import World
 
-StepHook = Callable[[World, dict[int, StepReply]], None]
+
+@dataclass(frozen=True)
+class Exchange:
+    """Everything that crossed between the world and the robots in one step."""
+
+    observations: dict[int, Observation]
+    inboxes: dict[int, list[RadioMessage]]
+    replies: dict[int, StepReply]
+
+
+StepHook = Callable[[World, Exchange], None]
 
 
 def build(params: RunParams) -> tuple[World, dict[int, Robot]]:
@@ -25,13 +36,19 @@ def build(params: RunParams) -> tuple[World, dict[int, Robot]]:
     return world, robots
 
 
+def step(world: World, robots: dict[int, Robot]) -> Exchange:
+    live = sorted(world.live)
+    obs = {i: world.observation(i) for i in live}
+    inboxes = {i: world.inbox(i) for i in live}
+    replies = {i: robots[i].step(obs[i], inboxes[i]) for i in live}
+    world.advance(replies)
+    return Exchange(obs, inboxes, replies)
+
+
 def run(params: RunParams, on_step: StepHook | None = None) -> World:
     world, robots = build(params)
     while not world.done:
-        replies = {
-            i: robots[i].step(world.observation(i), world.inbox(i)) for i in sorted(world.live)
-        }
-        world.advance(replies)
+        exchange = step(world, robots)
         if on_step is not None:
-            on_step(world, replies)
+            on_step(world, exchange)
     return world

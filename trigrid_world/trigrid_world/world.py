@@ -80,6 +80,9 @@ class Snapshot:
     vertices: int
     visited: int
     coverage: float
+    first_visits: tuple[int, ...] = ()
+    path_lengths: tuple[float, ...] = ()
+    events: tuple[str, ...] = ()
 
 
 def random_starts(wmap: WorldMap, n: int, rng: np.random.Generator) -> list[XY]:
@@ -117,6 +120,31 @@ def random_starts(wmap: WorldMap, n: int, rng: np.random.Generator) -> list[XY]:
     return pts
 
 
+def vertex_set(wmap: WorldMap, ref: Grid, robots: list[XY]) -> set[Label]:
+    """T^: vertices of grid `ref` in W reachable along free edges from the robots' vertices."""
+    free = wmap.free
+    tol = COVER_TOL * wmap.side
+    roots = []
+    for p in robots:
+        lb = ref.label(p)
+        v = ref.vertex(lb)
+        if math.hypot(v[0] - p[0], v[1] - p[1]) <= tol and free.covers(Point(v)):
+            roots.append(lb)
+    seen: set[Label] = set(roots)
+    queue = deque(roots)
+    while queue:
+        u = queue.popleft()
+        pu = ref.vertex(u)
+        for w in neighbours(u):
+            if w in seen:
+                continue
+            pw = ref.vertex(w)
+            if free.covers(Point(pw)) and free.covers(LineString([pu, pw])):
+                seen.add(w)
+                queue.append(w)
+    return seen
+
+
 @dataclass
 class World:
     wmap: WorldMap
@@ -146,6 +174,7 @@ class World:
                 self.frames[i] = Frame(0.0, 0.0, 0.0)
         self.live: set[int] = set(self.robot_ids)
         self.lost_at: dict[int, int] = {}
+        self.events: dict[int, list[str]] = {}     # step -> what happened then
         self.grids: dict[int, Grid] = {}          # each robot's grid, own frame, for sensing
         self.stages: dict[int, int] = {i: 0 for i in self.robot_ids}
         self.stopped: dict[int, bool] = {i: False for i in self.robot_ids}
@@ -331,39 +360,20 @@ class World:
         ref = self._world_grid(ref_id)
         assert ref is not None
         self.reference = ref
-        free = self.wmap.free
-        tol = COVER_TOL * self.wmap.side
-        roots = []
-        for i in sorted(self.live):
-            p = self.positions[i]
-            lb = ref.label(p)
-            v = ref.vertex(lb)
-            if math.hypot(v[0] - p[0], v[1] - p[1]) <= tol and free.covers(Point(v)):
-                roots.append(lb)
-        seen: set[Label] = set(roots)
-        queue = deque(roots)
-        while queue:
-            u = queue.popleft()
-            pu = ref.vertex(u)
-            for w in neighbours(u):
-                if w in seen:
-                    continue
-                pw = ref.vertex(w)
-                if free.covers(Point(pw)) and free.covers(LineString([pu, pw])):
-                    seen.add(w)
-                    queue.append(w)
-        self.vertices = seen
+        self.vertices = vertex_set(self.wmap, ref, [self.positions[i] for i in sorted(self.live)])
 
     # ------------------------------------------------------------ robot loss
     def mark_lost(self, i: int) -> None:
         if i in self.live:
             self.live.discard(i)
             self.lost_at[i] = self.k
+            self.events.setdefault(self.k + 1, []).append(f"robot {i} lost")
 
     def rejoin(self, i: int) -> None:
         if i in self.lost_at:
             self.live.add(i)
             del self.lost_at[i]
+            self.events.setdefault(self.k + 1, []).append(f"robot {i} rejoined")
 
     # ----------------------------------------------------------- reporting
     def snapshot(self) -> Snapshot:
@@ -389,6 +399,9 @@ class World:
             vertices=n,
             visited=len(self.visited),
             coverage=(len(self.visited) / n) if n else 0.0,
+            first_visits=tuple(self.first_visits[i] for i in ids),
+            path_lengths=tuple(self.path_length[i] for i in ids),
+            events=tuple(self.events.get(self.k, ())),
         )
 
     def grid_spread(self) -> float:

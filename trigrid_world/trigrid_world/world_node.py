@@ -16,13 +16,10 @@ from dataclasses import fields
 from pathlib import Path
 
 import rclpy
-from builtin_interfaces.msg import Time as TimeMsg
-from geometry_msgs.msg import Point32, Polygon
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
-from std_msgs.msg import Header
 
 from trigrid_agent import convert, topics
 from trigrid_agent.messages import StepReply
@@ -31,14 +28,10 @@ from trigrid_msgs import msg as tm
 from .mapfile import MapError
 from .params import RunParams
 from .recorder import BagRecorder
+from .run_record import header, run_info_msg, run_topics, summary_msg, type_name, world_state_msg
 from .world import World
 
 Progress = Callable[[World], None]
-
-
-def _polygon(poly) -> Polygon:
-    return Polygon(points=[Point32(x=float(x), y=float(y), z=0.0)
-                           for x, y in list(poly.exterior.coords)[:-1]])
 
 
 class WorldNode(Node):
@@ -74,39 +67,26 @@ class WorldNode(Node):
         self._step_started = 0.0
         self._running = False
 
-        q, latched = topics.STEP_QOS, topics.LATCHED_QOS
-        self._publisher(tm.RunInfo, topics.RUN_INFO, latched)
-        self._publisher(tm.WorldState, topics.WORLD_STATE, q)
-        self._publisher(tm.RunSummary, topics.SUMMARY, latched)
+        incoming = {}
         for i in self.world.robot_ids:
-            self._publisher(tm.Observation, topics.observation(i), q)
-            self._publisher(tm.RadioBatch, topics.inbox(i), q)
-            for kind, mtype, name in (
-                ("move", tm.MoveCommand, topics.move(i)),
-                ("outbox", tm.RadioBatch, topics.outbox(i)),
-                ("state", tm.RobotState, topics.state(i)),
-            ):
-                self.bag.add_topic(name, _type_name(mtype), q)
+            incoming |= {topics.move(i): (i, "move"), topics.outbox(i): (i, "outbox"),
+                         topics.state(i): (i, "state")}
+        for name, mtype, qos in run_topics(self.world.robot_ids):
+            self.bag.add_topic(name, type_name(mtype), qos)
+            if name in incoming:
+                i, kind = incoming[name]
                 self.create_subscription(
-                    mtype, name, self._receiver(i, kind, name, mtype), q, raw=True
-                )
-        self._send(topics.RUN_INFO, self._run_info())
+                    mtype, name, self._receiver(i, kind, name, mtype), qos, raw=True)
+            else:
+                self._pubs[name] = self.create_publisher(mtype, name, qos)
+        self._send(topics.RUN_INFO, run_info_msg(self.world, self.params))
         self._timer = self.create_timer(0.05, self._tick)
 
     # ----------------------------------------------------------- plumbing
-    def _publisher(self, mtype: type, name: str, qos) -> None:
-        self._pubs[name] = self.create_publisher(mtype, name, qos)
-        self.bag.add_topic(name, _type_name(mtype), qos)
-
     def _send(self, name: str, msg: object) -> None:
         data = serialize_message(msg)
         self.bag.write(name, data)
         self._pubs[name].publish(data)  # type: ignore[attr-defined]
-
-    def _header(self) -> Header:
-        ns = time.time_ns()
-        return Header(stamp=TimeMsg(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000),
-                      frame_id="world")
 
     def _receiver(self, i: int, kind: str, name: str, mtype: type) -> Callable[[bytes], None]:
         def callback(data: bytes) -> None:
@@ -161,7 +141,7 @@ class WorldNode(Node):
         self._step_started = time.monotonic()
         for i in sorted(self.world.live):
             obs = convert.observation_to_msg(self.world.observation(i))
-            obs.header = self._header()
+            obs.header = header()
             self._send(topics.inbox(i), convert.batch_to_msg(self.world.k, i, self.world.inbox(i)))
             self._send(topics.observation(i), obs)
 
@@ -177,7 +157,7 @@ class WorldNode(Node):
             for i, r in self._replies.items() if i in self.world.live
         }
         self.world.advance(replies)
-        self._send(topics.WORLD_STATE, self._world_state())
+        self._send(topics.WORLD_STATE, world_state_msg(self.world))
         if self.progress is not None:
             self.progress(self.world)
         if self.world.done:
@@ -193,11 +173,10 @@ class WorldNode(Node):
                        engine="ros", params=json.loads(self.params.to_json()))
         self.summary = summary
         text = json.dumps(summary, indent=2, sort_keys=True)
-        self._send(topics.SUMMARY, tm.RunSummary(header=self._header(),
-                                                 complete=summary["complete"], summary_json=text))
+        self._send(topics.SUMMARY, summary_msg(summary))
         for i in self.world.robot_ids:
             self._send(topics.observation(i), tm.Observation(
-                header=self._header(), step=self.world.k, robot_id=i, finished=True))
+                header=header(), step=self.world.k, robot_id=i, finished=True))
         self.bag.close()
         (self.out_dir / "summary.json").write_text(text + "\n")
         self.finished = True
@@ -212,49 +191,6 @@ class WorldNode(Node):
         """Finalize the bag if the run ends early (a signal, an error)."""
         if not self.bag.closed:
             self.bag.close()
-
-    # ------------------------------------------------------------ messages
-    def _run_info(self) -> tm.RunInfo:
-        wmap = self.world.wmap
-        return tm.RunInfo(
-            header=self._header(),
-            map_name=wmap.name,
-            map_yaml=wmap.text,
-            boundary=_polygon(wmap.boundary),
-            obstacles=[_polygon(o) for o in wmap.obstacles],
-            side=wmap.side,
-            sensing_range=wmap.sensing_range,
-            comm_range=wmap.comm_range,
-            robots=self.params.robots,
-            seed=self.params.seed,
-            policy=self.params.policy,
-            frames=self.params.frames,
-            config_json=self.params.to_json(),
-        )
-
-    def _world_state(self) -> tm.WorldState:
-        s = self.world.snapshot()
-        return tm.WorldState(
-            header=self._header(),
-            step=s.step,
-            robot_ids=list(s.robot_ids),
-            positions=[convert.point(x, y) for x, y in s.positions],
-            stages=bytes(s.stages),
-            lost=list(s.lost),
-            grid_theta=list(s.grid_theta),
-            grid_q=[convert.point(x, y) for x, y in s.grid_q],
-            theta_spread=s.theta_spread,
-            q_spread=s.q_spread,
-            vertices=s.vertices,
-            visited=s.visited,
-            coverage=s.coverage,
-        )
-
-
-def _type_name(mtype: type) -> str:
-    module = mtype.__module__.split(".")[0]
-    return f"{module}/msg/{mtype.__name__}"
-
 
 def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=argv if argv is not None else sys.argv)

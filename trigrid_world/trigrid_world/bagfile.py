@@ -1,0 +1,155 @@
+"""Reading a recorded run back: the rosbag2 directory or its bare .mcap, even a truncated one.
+
+It reads the MCAP records in order (no index needed), so a bag whose writer was killed still
+yields every chunk that reached the disk; `truncated` says whether the file ended early.
+Only the run-level topics are decoded; the rest are counted.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from mcap.exceptions import McapError
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
+from mcap_ros2.decoder import DecoderFactory
+
+from trigrid_agent import topics
+
+
+class BagError(ValueError):
+    """The path is not a trigrid bag (message says what to do)."""
+
+
+@dataclass
+class Step:
+    step: int
+    positions: np.ndarray          # (robots, 2), world frame
+    stages: tuple[int, ...]
+    lost: tuple[bool, ...]
+    grid_theta: tuple[float, ...]
+    grid_q: np.ndarray
+    theta_spread: float
+    q_spread: float
+    vertices: int
+    visited: int
+    coverage: float
+    first_visits: tuple[int, ...]
+    path_lengths: tuple[float, ...]
+    events: tuple[str, ...]
+
+
+@dataclass
+class BagRun:
+    path: Path
+    info: dict = field(default_factory=dict)
+    robot_ids: list[int] = field(default_factory=list)
+    steps: list[Step] = field(default_factory=list)
+    counts: dict[str, int] = field(default_factory=dict)
+    sizes: dict[str, int] = field(default_factory=dict)
+    summary: dict | None = None
+    truncated: bool = False
+
+    @property
+    def consensus_step(self) -> int | None:
+        """First step after which every robot was in stage 2 on one grid."""
+        return next((s.step for s in self.steps if s.vertices > 0), None)
+
+    @property
+    def complete_step(self) -> int | None:
+        return next((s.step for s in self.steps if s.vertices and s.visited >= s.vertices),
+                    None)
+
+    def initial_positions(self) -> np.ndarray:
+        return self.steps[0].positions
+
+
+def mcap_path(path: Path) -> Path:
+    path = Path(path)
+    if path.is_dir():
+        files = sorted(path.glob("*.mcap"))
+        if not files:
+            raise BagError(f"{path} holds no .mcap file: give a trigrid run's bag directory "
+                           "or its .mcap file")
+        return files[0]
+    if path.is_file():
+        if path.suffix != ".mcap":
+            raise BagError(f"{path} is not an .mcap file: give a run's bag directory or .mcap")
+        return path
+    raise BagError(f"no bag at {path}: give a run's bag directory (runs/<name>/bag) or its .mcap")
+
+
+def _step(m) -> Step:
+    return Step(
+        step=m.step,
+        positions=np.array([[p.x, p.y] for p in m.positions], dtype=float).reshape(-1, 2),
+        stages=tuple(bytes(m.stages)) if isinstance(m.stages, (bytes, bytearray))
+        else tuple(m.stages),
+        lost=tuple(m.lost),
+        grid_theta=tuple(m.grid_theta),
+        grid_q=np.array([[p.x, p.y] for p in m.grid_q], dtype=float).reshape(-1, 2),
+        theta_spread=m.theta_spread,
+        q_spread=m.q_spread,
+        vertices=m.vertices,
+        visited=m.visited,
+        coverage=m.coverage,
+        first_visits=tuple(m.first_visits),
+        path_lengths=tuple(m.path_lengths),
+        events=tuple(m.events),
+    )
+
+
+def read(path: str | Path) -> BagRun:
+    file = mcap_path(Path(path))
+    run = BagRun(path=file)
+    decoders = DecoderFactory()
+    cache: dict[int, object] = {}
+    wanted = {topics.RUN_INFO, topics.WORLD_STATE, topics.SUMMARY}
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    with file.open("rb") as fh:
+        try:
+            for record in StreamReader(fh, skip_magic=False, emit_chunks=False).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                    continue
+                if isinstance(record, Channel):
+                    channels[record.id] = record
+                    continue
+                if not isinstance(record, Message) or record.channel_id not in channels:
+                    continue
+                message, channel = record, channels[record.channel_id]
+                schema = schemas.get(channel.schema_id)
+                t = channel.topic
+                run.counts[t] = run.counts.get(t, 0) + 1
+                run.sizes[t] = run.sizes.get(t, 0) + len(message.data)
+                if t not in wanted or schema is None:
+                    continue
+                if schema.id not in cache:
+                    cache[schema.id] = decoders.decoder_for(channel.message_encoding, schema)
+                msg = cache[schema.id](message.data)  # type: ignore[operator]
+                if t == topics.WORLD_STATE:
+                    run.steps.append(_step(msg))
+                elif t == topics.RUN_INFO:
+                    run.info = {
+                        "map": msg.map_name, "map_yaml": msg.map_yaml, "side": msg.side,
+                        "sensing_range": msg.sensing_range, "comm_range": msg.comm_range,
+                        "robots": msg.robots, "seed": msg.seed, "policy": msg.policy,
+                        "frames": msg.frames, "params": json.loads(msg.config_json or "{}"),
+                    }
+                else:
+                    run.summary = json.loads(msg.summary_json)
+        except (McapError, EOFError, ValueError, OSError, struct.error) as exc:
+            run.truncated = True
+            if not run.counts:
+                raise BagError(f"{file} is not a readable MCAP file ({exc})") from None
+    if not run.info:
+        raise BagError(f"{file} has no /trigrid/run_info: it is not a trigrid run's bag")
+    run.robot_ids = list(range(1, int(run.info["robots"]) + 1))
+    if run.summary is None:
+        run.truncated = True
+    return run

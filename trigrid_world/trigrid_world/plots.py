@@ -1,0 +1,223 @@
+"""Pictures of a recorded run (the paper's Fig. 2 and 3, coverage, consensus) and of a sweep
+(Fig. 4). Everything is drawn from a bag or a sweep CSV, never from a live run."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+
+from trigrid_agent.grid import Grid, neighbours
+
+from .bagfile import BagRun
+from .mapfile import WorldMap, parse
+from .world import vertex_set
+
+COLOURS = plt.get_cmap("tab20").colors
+
+
+def _colour(i: int) -> tuple:
+    return COLOURS[(2 * (i - 1)) % 20 if i <= 10 else (2 * (i - 11) + 1) % 20]
+
+
+def _map(run: BagRun) -> WorldMap:
+    return parse(run.info["map_yaml"], run.info["map"]).with_params(
+        run.info["side"], run.info["sensing_range"], run.info["comm_range"])
+
+
+def _common_grid(run: BagRun, wmap: WorldMap) -> tuple[Grid, set] | None:
+    k = run.consensus_step
+    if k is None:
+        return None
+    s = run.steps[k - 1]
+    i = next(j for j, lost in enumerate(s.lost) if not lost)
+    ref = Grid(s.grid_theta[i], float(s.grid_q[i, 0]), float(s.grid_q[i, 1]), wmap.side)
+    live = [tuple(p) for p, lost in zip(s.positions, s.lost, strict=True) if not lost]
+    return ref, vertex_set(wmap, ref, live)
+
+
+def _draw_world(ax: Axes, wmap: WorldMap, grid: tuple[Grid, set] | None) -> None:
+    x, y = wmap.boundary.exterior.xy
+    ax.fill(x, y, color="#f6f6f2", zorder=0)
+    ax.plot(x, y, color="black", lw=1.2, zorder=1)
+    for o in wmap.obstacles:
+        ox, oy = o.exterior.xy
+        ax.fill(ox, oy, color="#9a9a9a", zorder=1)
+    if grid is not None:
+        ref, labels = grid
+        segs = []
+        for lb in labels:
+            a = ref.vertex(lb)
+            for n in neighbours(lb):
+                if n in labels and n > lb:
+                    segs.append((a, ref.vertex(n)))
+        for a, b in segs:
+            ax.plot((a[0], b[0]), (a[1], b[1]), color="#c8c8c8", lw=0.4, ls=":", zorder=2)
+        pts = np.array([ref.vertex(lb) for lb in labels])
+        if len(pts):
+            ax.scatter(pts[:, 0], pts[:, 1], s=2, color="#8a8a8a", zorder=2)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+
+
+def _robots(ax: Axes, run: BagRun, positions: np.ndarray, marker: str = "o") -> None:
+    for idx, rid in enumerate(run.robot_ids):
+        ax.scatter(*positions[idx], s=60, marker=marker, color=_colour(rid),
+                   edgecolor="black", lw=0.6, zorder=5, label=f"robot {rid}")
+        ax.annotate(str(rid), positions[idx], xytext=(4, 4), textcoords="offset points",
+                    fontsize=7, zorder=6)
+
+
+def _title(run: BagRun) -> str:
+    return f"{run.info['map']}, {len(run.robot_ids)} robots, seed {run.info['seed']}"
+
+
+def positions_figure(run: BagRun, path: Path) -> Path:
+    """Fig. 2: positions at k = 0 and at the end of stage 1."""
+    wmap = _map(run)
+    grid = _common_grid(run, wmap)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5.2), constrained_layout=True)
+    _draw_world(axes[0], wmap, None)
+    _robots(axes[0], run, run.initial_positions())
+    axes[0].set_title("(a) initial positions, k = 0")
+    _draw_world(axes[1], wmap, grid)
+    k = run.consensus_step
+    if k is not None:
+        _robots(axes[1], run, run.steps[k - 1].positions)
+        axes[1].set_title(f"(b) after stage 1 (eq. 1-2), k = {k}: on the common grid")
+    else:
+        axes[1].set_title("(b) stage 1 never agreed")
+    if len(run.robot_ids) <= 15:
+        axes[0].legend(loc="upper left", fontsize=7, ncol=2)
+    fig.suptitle(f"Robots' locations — {_title(run)}")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def trajectories_figure(run: BagRun, path: Path) -> Path:
+    """Fig. 3: each robot's stage-2 trajectory and all of them together."""
+    wmap = _map(run)
+    grid = _common_grid(run, wmap)
+    n = len(run.robot_ids)
+    panels = n + 1 if n <= 8 else 1
+    cols = min(panels, 3)
+    rows = -(-panels // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 4.4 * rows), squeeze=False,
+                             constrained_layout=True)
+    k0 = (run.consensus_step or 1) - 1
+    track = np.array([s.positions for s in run.steps[k0:]])  # (steps, robots, 2)
+
+    def draw(ax: Axes, which: list[int], title: str) -> None:
+        _draw_world(ax, wmap, grid)
+        for idx, rid in enumerate(run.robot_ids):
+            if rid not in which:
+                continue
+            ax.plot(track[:, idx, 0], track[:, idx, 1], color=_colour(rid), lw=0.9,
+                    alpha=0.85, zorder=3, label=f"robot {rid}")
+            ax.scatter(*track[0, idx], s=30, color=_colour(rid), edgecolor="black", zorder=5)
+            ax.scatter(*track[-1, idx], s=40, marker="s", color=_colour(rid),
+                       edgecolor="black", zorder=5)
+        ax.set_title(title, fontsize=10)
+
+    flat = axes.ravel()
+    if panels > 1:
+        for j, rid in enumerate(run.robot_ids):
+            draw(flat[j], [rid], f"({chr(97 + j)}) robot {rid}'s trajectory")
+    draw(flat[panels - 1], run.robot_ids,
+         f"({chr(97 + panels - 1)}) all robots' trajectories" if panels > 1 else
+         "all robots' trajectories")
+    if n <= 15:
+        flat[panels - 1].legend(loc="upper left", fontsize=7, ncol=2)
+    for ax in flat[panels:]:
+        ax.axis("off")
+    end = run.complete_step
+    fig.suptitle(f"Trajectories in stage 2 (eq. 4-5), circle start, square end — {_title(run)}"
+                 + (f"; all of T^ visited at k = {end}" if end else ""))
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def coverage_figure(run: BagRun, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+    steps = [s.step for s in run.steps]
+    ax.plot(steps, [100 * s.coverage for s in run.steps], color="tab:blue")
+    if run.consensus_step:
+        ax.axvline(run.consensus_step, color="gray", ls="--", lw=0.8, label="stage 1 over")
+        ax.legend(loc="lower right")
+    ax.set_xlabel("step k")
+    ax.set_ylabel("vertices of T^ visited [%]")
+    ax.set_ylim(0, 102)
+    ax.grid(alpha=0.3)
+    ax.set_title(f"Coverage — {_title(run)}")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def consensus_figure(run: BagRun, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+    end = run.consensus_step or len(run.steps)
+    part = run.steps[: max(end + 3, 5)]
+    steps = [s.step for s in part]
+    floor = 1e-17
+    ax.semilogy(steps, [max(s.theta_spread, floor) for s in part], marker=".",
+                label="heading spread max|θi − θj| (mod 60°) [rad]")
+    ax.semilogy(steps, [max(s.q_spread / run.info["side"], floor) for s in part], marker=".",
+                label="max|qi − qj| [grid sides]")
+    if run.consensus_step:
+        ax.axvline(run.consensus_step, color="gray", ls="--", lw=0.8)
+    ax.set_xlabel("step k")
+    ax.set_ylabel("disagreement (world frame)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    ax.set_title(f"Stage-1 consensus — {_title(run)}")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def run_figures(run: BagRun, out: Path) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    return [
+        positions_figure(run, out / "fig2_positions.png"),
+        trajectories_figure(run, out / "fig3_trajectories.png"),
+        coverage_figure(run, out / "coverage.png"),
+        consensus_figure(run, out / "consensus.png"),
+    ]
+
+
+def sweep_figure(rows: list[dict], path: Path, title: str) -> Path:
+    """Fig. 4: search duration vs number of robots: median and interquartile band."""
+    ns = sorted({int(r["robots"]) for r in rows})
+    med, q1, q3, fail = [], [], [], []
+    for n in ns:
+        xs = [int(r["search_steps"]) for r in rows
+              if int(r["robots"]) == n and r["complete"] in (True, "True", "true", "1")]
+        fail.append(sum(1 for r in rows if int(r["robots"]) == n) - len(xs))
+        q = np.percentile(xs, [25, 50, 75]) if xs else [np.nan] * 3
+        q1.append(q[0])
+        med.append(q[1])
+        q3.append(q[2])
+    fig, ax = plt.subplots(figsize=(7, 4.2), constrained_layout=True)
+    ax.fill_between(ns, q1, q3, color="tab:blue", alpha=0.25, label="interquartile range")
+    ax.plot(ns, med, marker="o", color="tab:blue", label="median")
+    ax.set_xlabel("number of robots")
+    ax.set_ylabel("search duration [stage-2 steps]")
+    ax.set_xticks(ns)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    if any(fail):
+        ax.text(0.99, 0.95, f"incomplete runs: {sum(fail)}", transform=ax.transAxes,
+                ha="right", va="top", color="tab:red")
+    ax.set_title(title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

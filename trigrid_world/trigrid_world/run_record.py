@@ -1,0 +1,135 @@
+"""What a run's bag holds: its topics, and the run-level messages both engines record.
+
+The ROS world node records the bytes it actually sends and receives; the direct engine
+records the same topics through `DirectRecorder`, so `inspect` and the pictures work on both.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from builtin_interfaces.msg import Time as TimeMsg
+from geometry_msgs.msg import Point32, Polygon
+from rclpy.serialization import serialize_message
+from std_msgs.msg import Header
+
+from trigrid_agent import convert, topics
+from trigrid_agent.messages import Observation, RadioMessage, StepReply
+from trigrid_msgs import msg as tm
+
+from .params import RunParams
+from .recorder import BagRecorder
+from .world import World
+
+
+def type_name(mtype: type) -> str:
+    return f"{mtype.__module__.split('.')[0]}/msg/{mtype.__name__}"
+
+
+def run_topics(robot_ids: list[int]) -> list[tuple[str, type, object]]:
+    """(topic, type, QoS) of every topic of a run, world topics first."""
+    q, latched = topics.STEP_QOS, topics.LATCHED_QOS
+    out: list[tuple[str, type, object]] = [
+        (topics.RUN_INFO, tm.RunInfo, latched),
+        (topics.WORLD_STATE, tm.WorldState, q),
+        (topics.SUMMARY, tm.RunSummary, latched),
+    ]
+    for i in robot_ids:
+        out += [
+            (topics.observation(i), tm.Observation, q),
+            (topics.inbox(i), tm.RadioBatch, q),
+            (topics.move(i), tm.MoveCommand, q),
+            (topics.outbox(i), tm.RadioBatch, q),
+            (topics.state(i), tm.RobotState, q),
+        ]
+    return out
+
+
+def header() -> Header:
+    ns = time.time_ns()
+    return Header(stamp=TimeMsg(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000),
+                  frame_id="world")
+
+
+def _polygon(poly) -> Polygon:
+    return Polygon(points=[Point32(x=float(x), y=float(y), z=0.0)
+                           for x, y in list(poly.exterior.coords)[:-1]])
+
+
+def run_info_msg(world: World, params: RunParams) -> tm.RunInfo:
+    wmap = world.wmap
+    return tm.RunInfo(
+        header=header(),
+        map_name=wmap.name,
+        map_yaml=wmap.text,
+        boundary=_polygon(wmap.boundary),
+        obstacles=[_polygon(o) for o in wmap.obstacles],
+        side=wmap.side,
+        sensing_range=wmap.sensing_range,
+        comm_range=wmap.comm_range,
+        robots=params.robots,
+        seed=params.seed,
+        policy=params.policy,
+        frames=params.frames,
+        config_json=params.to_json(),
+    )
+
+
+def world_state_msg(world: World) -> tm.WorldState:
+    s = world.snapshot()
+    return tm.WorldState(
+        header=header(),
+        step=s.step,
+        robot_ids=list(s.robot_ids),
+        positions=[convert.point(x, y) for x, y in s.positions],
+        stages=bytes(s.stages),
+        lost=list(s.lost),
+        grid_theta=list(s.grid_theta),
+        grid_q=[convert.point(x, y) for x, y in s.grid_q],
+        theta_spread=s.theta_spread,
+        q_spread=s.q_spread,
+        first_visits=list(s.first_visits),
+        path_lengths=list(s.path_lengths),
+        events=list(s.events),
+        vertices=s.vertices,
+        visited=s.visited,
+        coverage=s.coverage,
+    )
+
+
+def summary_msg(summary: dict) -> tm.RunSummary:
+    return tm.RunSummary(header=header(), complete=bool(summary["complete"]),
+                         summary_json=json.dumps(summary, indent=2, sort_keys=True))
+
+
+class DirectRecorder:
+    """Records a direct-engine run with the topics and messages of a ROS run."""
+
+    def __init__(self, directory: Path, world: World, params: RunParams) -> None:
+        self.bag = BagRecorder(directory)
+        for name, mtype, qos in run_topics(world.robot_ids):
+            self.bag.add_topic(name, type_name(mtype), qos)
+        self._write(topics.RUN_INFO, run_info_msg(world, params))
+
+    def _write(self, name: str, msg: object) -> None:
+        self.bag.write(name, serialize_message(msg))
+
+    def step(self, world: World, observations: dict[int, Observation],
+             inboxes: dict[int, list[RadioMessage]], replies: dict[int, StepReply]) -> None:
+        """One step: call after `world.advance(replies)`."""
+        for i in sorted(observations):
+            k = observations[i].step
+            self._write(topics.inbox(i), convert.batch_to_msg(k, i, inboxes[i]))
+            self._write(topics.observation(i), convert.observation_to_msg(observations[i]))
+        for i in sorted(replies):
+            r = replies[i]
+            self._write(topics.outbox(i), convert.batch_to_msg(r.move.step, i, list(r.outbox)))
+            self._write(topics.state(i), convert.status_to_msg(r.status))
+            self._write(topics.move(i), convert.move_to_msg(r.move))
+        self._write(topics.WORLD_STATE, world_state_msg(world))
+
+    def close(self, summary: dict) -> None:
+        self._write(topics.SUMMARY, summary_msg(summary))
+        self.bag.close()
