@@ -11,5 +11,6 @@ frames: private
 max_steps: 20000
 consensus_tolerance: 1.0e-06
 agree_steps: 3
+isolation_steps: 10
 message_loss: 0.0
 comm_delay: 0

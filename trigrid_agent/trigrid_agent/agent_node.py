@@ -3,17 +3,20 @@
 from __future__ import annotations
 
 import sys
+import time
 
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from trigrid_msgs import msg as tm
 
 from . import convert, topics
 from .messages import RobotStatus
 from .robot import Robot, RobotParams
+from .signals import StopSignal
 
 PARAMETERS = {
     "robot_id": 0,
@@ -21,6 +24,7 @@ PARAMETERS = {
     "side": 1.0,
     "consensus_tolerance": 1e-6,
     "agree_steps": 3,
+    "isolation_steps": 10,
     "team_size": 3,
     "policy": "paper",
     "max_delay": 0,
@@ -47,6 +51,7 @@ class AgentNode(Node):
                 side=float(p["side"]),
                 consensus_tolerance=float(p["consensus_tolerance"]),
                 agree_steps=int(p["agree_steps"]),
+                isolation_steps=int(p["isolation_steps"]),
                 team_size=int(p["team_size"]),
                 policy=str(p["policy"]),
                 max_delay=int(p["max_delay"]),
@@ -55,6 +60,7 @@ class AgentNode(Node):
         )
         self.robot_id = rid
         self.finished = False
+        self.started = False  # got a first step from the world
         self._obs: dict[int, tm.Observation] = {}
         self._inbox: dict[int, tm.RadioBatch] = {}
         self._last_step = -1
@@ -87,6 +93,7 @@ class AgentNode(Node):
     def _try_step(self, step: int) -> None:
         if step not in self._obs or step not in self._inbox or step <= self._last_step:
             return
+        self.started = True
         if self._ready_timer is not None:
             self._ready_timer.cancel()
             self.destroy_timer(self._ready_timer)
@@ -104,18 +111,32 @@ class AgentNode(Node):
         self._pub_move.publish(convert.move_to_msg(reply.move))
 
 
+WORLD_GONE_S = 3.0      # no world on our topics for this long after the start: exit
+STARTUP_TIMEOUT_S = 300.0
+
+
 def main(argv: list[str] | None = None) -> int:
-    rclpy.init(args=argv if argv is not None else sys.argv)
+    stop = StopSignal()
+    rclpy.init(args=argv if argv is not None else sys.argv,
+               signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = AgentNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while rclpy.ok() and not node.finished:
-            executor.spin_once(timeout_sec=0.5)
-        return 0
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 130
+        started = last_seen = time.monotonic()
+        while rclpy.ok() and not node.finished and not stop:
+            executor.spin_once(timeout_sec=0.2)
+            now = time.monotonic()
+            if node.count_publishers(topics.observation(node.robot_id)) > 0:
+                last_seen = now
+            elif node.started and now - last_seen > WORLD_GONE_S:
+                node.get_logger().error("the world is gone: stopping")
+                return 1
+            elif not node.started and now - started > STARTUP_TIMEOUT_S:
+                node.get_logger().error("no world came up: stopping")
+                return 1
+        return stop.exit_code if stop else 0
     except ValueError as exc:
         print(f"agent: {exc}", file=sys.stderr)
         return 2

@@ -49,6 +49,7 @@ class RobotParams:
     side: float = 1.0
     consensus_tolerance: float = 1e-6
     agree_steps: int = 3
+    isolation_steps: int = 10  # stage 1: freeze alone after this many steps hearing nobody
     team_size: int = 3
     policy: str = "paper"
     max_delay: int = 0  # radio delay in steps the robot must be ready to decode
@@ -60,6 +61,8 @@ class RobotParams:
             raise ValueError("consensus_tolerance must be positive")
         if self.agree_steps < 1:
             raise ValueError("agree_steps must be at least 1")
+        if self.isolation_steps < 1:
+            raise ValueError("isolation_steps must be at least 1")
         if self.policy not in search.POLICIES:
             raise ValueError(f"unknown policy {self.policy!r}; choose from {search.POLICIES}")
 
@@ -85,6 +88,7 @@ class Robot:
     robot_map: RobotMap = field(default_factory=RobotMap)
     peers: dict[int, PeerLedger] = field(default_factory=dict)
     rejected_entries: int = 0
+    alone: int = 0  # consecutive stage-1 steps without hearing a neighbour
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng([self.seed, self.robot_id])
@@ -153,7 +157,12 @@ class Robot:
         heard = [d.grid for d in decoded]
         new = consensus.average(self.grid, heard)
         moved = math.hypot(target[0] - pos[0], target[1] - pos[1])
-        if self.agreement.update(self.grid, new, heard, moved):
+        self.alone = 0 if heard else self.alone + 1
+        # A robot cut off from everyone (the radio graph split) would wait forever: after
+        # isolation_steps alone it freezes its own grid; meeting others later merges grids.
+        if self.agreement.update(self.grid, new, heard, moved) or (
+            self.alone >= self.params.isolation_steps
+        ):
             self.stage, self.origin = SEARCH, self.robot_id
         return target, new
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 from mcap.exceptions import McapError
-from mcap.records import Channel, Message, Schema
+from mcap.records import Channel, Footer, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
@@ -83,6 +83,41 @@ def mcap_path(path: Path) -> Path:
     raise BagError(f"no bag at {path}: give a run's bag directory (runs/<name>/bag) or its .mcap")
 
 
+def _records(file: Path):
+    """MCAP records in file order, stopping quietly where a killed writer left off."""
+    with file.open("rb") as fh:
+        try:
+            yield from StreamReader(fh, skip_magic=False, emit_chunks=False).records
+        except (McapError, EOFError, ValueError, OSError, struct.error):
+            return
+
+
+def recover(path: str | Path, out: str | Path) -> tuple[Path, int]:
+    """Copy every message that reached the disk into a complete, indexed rosbag2 directory."""
+    from .recorder import BagRecorder
+
+    src = mcap_path(Path(path))
+    dst = BagRecorder(Path(out))
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    n = 0
+    for record in _records(src):
+        if isinstance(record, Schema):
+            schemas[record.id] = record
+        elif isinstance(record, Channel):
+            channels[record.id] = record
+            schema = schemas[record.schema_id]
+            dst.add_recorded_topic(record.topic, schema.name, schema.data,
+                                   record.metadata.get("offered_qos_profiles", ""))
+        elif isinstance(record, Message) and record.channel_id in channels:
+            dst.write(channels[record.channel_id].topic, record.data, record.log_time)
+            n += 1
+    if n == 0:
+        dst.close()
+        raise BagError(f"{src} holds no readable message")
+    return dst.close(), n
+
+
 def _step(m) -> Step:
     return Step(
         step=m.step,
@@ -108,12 +143,15 @@ def read(path: str | Path) -> BagRun:
     run = BagRun(path=file)
     decoders = DecoderFactory()
     cache: dict[int, object] = {}
+    complete = False
     wanted = {topics.RUN_INFO, topics.WORLD_STATE, topics.SUMMARY}
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     with file.open("rb") as fh:
         try:
             for record in StreamReader(fh, skip_magic=False, emit_chunks=False).records:
+                if isinstance(record, Footer):
+                    complete = True
                 if isinstance(record, Schema):
                     schemas[record.id] = record
                     continue
@@ -144,12 +182,10 @@ def read(path: str | Path) -> BagRun:
                 else:
                     run.summary = json.loads(msg.summary_json)
         except (McapError, EOFError, ValueError, OSError, struct.error) as exc:
-            run.truncated = True
             if not run.counts:
                 raise BagError(f"{file} is not a readable MCAP file ({exc})") from None
+    run.truncated = not complete
     if not run.info:
         raise BagError(f"{file} has no /trigrid/run_info: it is not a trigrid run's bag")
     run.robot_ids = list(range(1, int(run.info["robots"]) + 1))
-    if run.summary is None:
-        run.truncated = True
     return run

@@ -19,6 +19,8 @@ from typing import Any
 
 import yaml
 
+from trigrid_agent.signals import StopSignal
+
 from .mapfile import MapError, embedded_maps
 from .params import RunParams
 
@@ -27,6 +29,10 @@ EXIT_USAGE = 2
 
 class UsageError(Exception):
     """A problem with what the user asked for (exit 2)."""
+
+
+class RunError(Exception):
+    """The run itself broke (exit 1)."""
 
 
 # ------------------------------------------------------------------ progress
@@ -68,7 +74,8 @@ OPTION_FIELDS = {
     "map": "map", "robots": "robots", "seed": "seed", "policy": "policy", "side": "side",
     "sensing_range": "sensing_range", "comm_range": "comm_range", "max_steps": "max_steps",
     "frames": "frames", "consensus_tolerance": "consensus_tolerance",
-    "agree_steps": "agree_steps", "message_loss": "message_loss", "comm_delay": "comm_delay",
+    "agree_steps": "agree_steps", "isolation_steps": "isolation_steps",
+    "message_loss": "message_loss", "comm_delay": "comm_delay",
 }
 
 
@@ -133,6 +140,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     progress.close()
     if summary is None:
         return 1
+    if summary.get("interrupted"):
+        _print_summary(summary, out)
+        return int(summary.get("exit_code", 130))
     if not args.no_plot and summary.get("bag"):
         from .bagfile import read
         from .plots import trajectories_figure
@@ -140,8 +150,6 @@ def cmd_run(args: argparse.Namespace) -> int:
         summary["trajectories_png"] = str(
             trajectories_figure(read(summary["bag"]), out / "trajectories.png"))
     _print_summary(summary, out)
-    if summary.get("interrupted"):
-        return 130
     return 0 if summary["complete"] else 1
 
 
@@ -167,15 +175,23 @@ def _run_direct(params: RunParams, out: Path, progress: ProgressLine) -> dict:
     t0 = time.monotonic()
     world, robots = engine.build(params)
     recorder = DirectRecorder(out / "bag", world, params)
-    while not world.done:
-        ex = engine.step(world, robots)
-        recorder.step(world, ex.observations, ex.inboxes, ex.replies)
-        s = world.snapshot()
-        progress.update(s.step, sum(st == 2 for st in s.stages), len(world.live), s.coverage)
+    stop = StopSignal()
+    try:
+        while not world.done and not stop:
+            ex = engine.step(world, robots)
+            recorder.step(world, ex.observations, ex.inboxes, ex.replies)
+            s = world.snapshot()
+            progress.update(s.step, sum(st == 2 for st in s.stages), len(world.live), s.coverage)
+    finally:
+        stop.restore()
     summary = world.summary() | {"policy": params.policy, "bag": str(out / "bag"),
                                  "engine": "direct",
                                  "wall_time_s": round(time.monotonic() - t0, 3),
-                                 "params": json.loads(params.to_json())}
+                                 "params": json.loads(params.to_json()),
+                                 "interrupted": bool(stop)}
+    if stop:
+        summary |= {"end_reason": f"interrupted by {stop.name} at step {world.k}",
+                    "exit_code": stop.exit_code}
     recorder.close(summary)
     _write_summary(out, summary)
     return summary
@@ -198,8 +214,11 @@ def _run_in_process(params: RunParams, out: Path, progress: ProgressLine,
             s = world.snapshot()
             progress.update(s.step, sum(st == 2 for st in s.stages), len(world.live), s.coverage)
 
+        from rclpy.signals import SignalHandlerOptions
+
         ctx = rclpy.Context()
-        rclpy.init(context=ctx)
+        rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
+        stop = StopSignal()
         nodes = []
         try:
             world = WorldNode(params, out, context=ctx, progress=on_step)
@@ -210,14 +229,17 @@ def _run_in_process(params: RunParams, out: Path, progress: ProgressLine,
             executor = SingleThreadedExecutor(context=ctx)
             for n in nodes:
                 executor.add_node(n)
-            while not world.finished:
+            while not world.finished and not stop:
                 executor.spin_once(timeout_sec=0.1)
+            if stop:
+                world.interrupt(stop.name)
+                assert world.summary is not None
+                return world.summary | {"exit_code": stop.exit_code}
             if world.error:
                 raise UsageError(world.error)
             return world.summary
-        except KeyboardInterrupt:
-            return None
         finally:
+            stop.restore()
             for n in nodes:
                 if isinstance(n, WorldNode):
                     n.close()
@@ -242,14 +264,7 @@ def _run_processes(params: RunParams, out: Path, progress: ProgressLine,
     param_file = out / "params.yaml"
     write_parameter_file(param_file, params, out, step_timeout)
     group = ProcessGroup()
-    stop = threading.Event()
-    received: list[int] = []
-
-    def on_signal(signum, _frame) -> None:
-        received.append(signum)
-        stop.set()
-
-    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    stop = StopSignal()
     try:
         with private_domain() as domain:
             env = ros_env(domain)
@@ -271,23 +286,37 @@ def _run_processes(params: RunParams, out: Path, progress: ProgressLine,
 
             reader = threading.Thread(target=pump, daemon=True)
             reader.start()
-            while world.poll() is None and not stop.is_set():
-                stop.wait(0.1)
-            if stop.is_set():
-                group.stop()
-                return None
+            while world.poll() is None and not stop:
+                time.sleep(0.1)
+            if stop:
+                # The world finishes the bag and writes an interrupted summary on SIGINT.
+                group.signal("world", signal.SIGINT)
+                try:
+                    world.wait(timeout=3.0)
+                except subprocess.TimeoutExpired:
+                    pass
             reader.join(timeout=2)
-            if not group.wait(10.0):
+            if not stop and not group.wait(10.0):
                 group.stop()
-            code = world.returncode
+            code = world.poll()
     finally:
         group.stop()
-        for s, h in old.items():
-            signal.signal(s, h)
+        stop.restore()
     summary_path = out / "summary.json"
+    if stop:
+        summary = json.loads(summary_path.read_text()) if summary_path.exists() else {
+            "map": params.map, "robots": params.robots, "seed": params.seed, "vertices": 0,
+            "consensus_steps": None, "search_steps": None, "complete": False,
+            "path_lengths": [], "bag": str(out / "bag")}
+        summary |= {"interrupted": True, "exit_code": stop.exit_code,
+                    "end_reason": summary.get("end_reason") or f"interrupted by {stop.name}"}
+        return summary
     if not summary_path.exists():
+        if code is not None and code < 0:
+            raise RunError(f"the world process died of signal {-code}; what it recorded is in "
+                           f"{out / 'bag'}: trigrid inspect it, or trigrid recover it")
         tail = (out / "logs" / "world.log").read_text(errors="replace").strip().splitlines()
-        raise UsageError(f"the world exited with code {code} and no summary: "
+        raise RunError(f"the world exited with code {code} and no summary: "
                          f"{tail[-1] if tail else 'no output'} (logs in {out / 'logs'})")
     return json.loads(summary_path.read_text())
 
@@ -316,7 +345,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--frames", choices=["private", "shared"],
                      help="private frames (default) or a shared debug frame")
     run.add_argument("--consensus-tolerance", dest="consensus_tolerance", type=float)
-    run.add_argument("--agree-steps", dest="agree_steps", type=int)
+    run.add_argument("--agree-steps", dest="agree_steps", type=int,
+                     help="settled steps before a robot freezes its grid (3)")
+    run.add_argument("--isolation-steps", dest="isolation_steps", type=int,
+                     help="stage-1 steps alone before a robot freezes its own grid (10)")
     run.add_argument("--message-loss", dest="message_loss", type=float,
                      help="probability that the radio drops a message (seeded)")
     run.add_argument("--comm-delay", dest="comm_delay", type=int, help="radio delay in steps")
@@ -340,6 +372,13 @@ def build_parser() -> argparse.ArgumentParser:
     ins.add_argument("--plot", metavar="DIR",
                      help="also draw Fig. 2, Fig. 3, coverage and consensus pictures in DIR")
     ins.set_defaults(func=cmd_inspect)
+
+    rec = sub.add_parser("recover", help="rebuild a complete bag from a truncated one",
+                         description="Copy every message of a bag whose writer was killed "
+                         "into a new, complete rosbag2 directory.")
+    rec.add_argument("bag", help="the truncated bag directory or .mcap file")
+    rec.add_argument("--out", required=True, help="new bag directory")
+    rec.set_defaults(func=cmd_recover)
 
     sw = sub.add_parser("sweep", help="search duration vs number of robots (Fig. 4)",
                         description="Run --trials seeds for each robot count; resumable.")
@@ -367,6 +406,19 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         print(inspect(args.bag, as_json=args.json, plot_dir=args.plot))
     except BagError as exc:
         raise UsageError(str(exc)) from None
+    return 0
+
+
+def cmd_recover(args: argparse.Namespace) -> int:
+    from .bagfile import BagError, recover
+
+    out = Path(args.out)
+    check_out_dir(out)
+    try:
+        path, n = recover(args.bag, out)
+    except BagError as exc:
+        raise UsageError(str(exc)) from None
+    print(f"recovered {n} messages into {path} (metadata.yaml + {path.name}/trigrid_0.mcap)")
     return 0
 
 
@@ -403,6 +455,9 @@ def main(argv: list[str] | None = None) -> int:
     except (UsageError, MapError, FileExistsError) as exc:
         print(f"trigrid: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except RunError as exc:
+        print(f"trigrid: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("trigrid: interrupted", file=sys.stderr)
         return 130

@@ -59,8 +59,11 @@ def report(run: BagRun) -> dict:
 
 
 def render(r: dict) -> str:
-    lines = [f"bag {r['bag']}" + ("  (TRUNCATED: the run did not finish writing it)"
-                                  if r["truncated"] else "")]
+    lines = [f"bag {r['bag']}"]
+    if r["truncated"]:
+        lines.append("TRUNCATED: the writer stopped before finishing the file; everything "
+                     "below is what reached the disk. To make a complete bag that any rosbag2 "
+                     f"reader opens: trigrid recover {r['bag']} --out DIR")
     lines.append(f"map {r['map']} (side {r['side']:g} m, rs {r['sensing_range']:g} m, "
                  f"rc {r['comm_range']:g} m), {r['robots']} robots, seed {r['seed']}, "
                  f"policy {r['policy']}, {r['frames']} frames")

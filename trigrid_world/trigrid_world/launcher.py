@@ -7,6 +7,7 @@ that none of them outlives the run.
 
 from __future__ import annotations
 
+import ctypes
 import fcntl
 import os
 import signal
@@ -68,6 +69,7 @@ def agent_parameters(params: RunParams) -> dict[str, object]:
         "side": params.side,
         "consensus_tolerance": params.consensus_tolerance,
         "agree_steps": params.agree_steps,
+        "isolation_steps": params.isolation_steps,
         "team_size": params.robots,
         "policy": params.policy,
         "max_delay": params.comm_delay,
@@ -96,6 +98,15 @@ def agent_command(param_file: Path, robot_id: int) -> list[str]:
             "--params-file", str(param_file)]
 
 
+def _die_with_parent() -> None:
+    """In the child: get SIGTERM when the parent dies, so no run leaves orphans behind."""
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
 class ProcessGroup:
     """Children that are ended together: SIGINT, then SIGTERM, then SIGKILL."""
 
@@ -110,6 +121,7 @@ class ProcessGroup:
                 cmd, env=env, stdin=subprocess.DEVNULL,
                 stdout=stdout if stdout is not None else fh, stderr=fh,
                 start_new_session=True,  # our signal handler decides when children stop
+                preexec_fn=_die_with_parent,
             )
         self.procs[name] = proc
         return proc
@@ -123,12 +135,21 @@ class ProcessGroup:
             time.sleep(0.05)
         return not self.alive()
 
-    def stop(self, grace: float = 2.0) -> None:
+    def signal(self, name: str, sig: int) -> None:
+        proc = self.procs.get(name)
+        if proc is not None and proc.poll() is None:
+            try:
+                os.killpg(proc.pid, sig)
+            except ProcessLookupError:
+                pass
+
+    def stop(self, grace: float = 1.5) -> None:
+        """End every child: SIGINT, then SIGTERM, then SIGKILL; 5 s at the most."""
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
             for name in self.alive():
                 try:
                     os.killpg(self.procs[name].pid, sig)
                 except ProcessLookupError:
                     pass
-            if self.wait(grace if sig != signal.SIGKILL else 5.0):
+            if self.wait(grace if sig != signal.SIGKILL else 2.0):
                 return

@@ -26,6 +26,7 @@ class RunParams:
     max_steps: int = 20000
     consensus_tolerance: float = 1e-6
     agree_steps: int = 3
+    isolation_steps: int = 10
     message_loss: float = 0.0
     comm_delay: int = 0
 
@@ -70,6 +71,7 @@ class RunParams:
                 side=wmap.side,
                 consensus_tolerance=self.consensus_tolerance,
                 agree_steps=self.agree_steps,
+                isolation_steps=self.isolation_steps,
                 team_size=self.robots,
                 policy=self.policy,
                 max_delay=self.comm_delay,

@@ -117,6 +117,17 @@ class BagRecorder:
         )
         self._topics[name] = _Topic(name, full_type, qos_text, channel)
 
+    def add_recorded_topic(self, name: str, full_type: str, definition: bytes,
+                           qos_text: str) -> None:
+        """A topic whose schema text comes from another bag (for recovery)."""
+        if full_type not in self._schemas:
+            self._schemas[full_type] = self._writer.register_schema(
+                name=full_type, encoding="ros2msg", data=definition)
+        channel = self._writer.register_channel(
+            topic=name, message_encoding="cdr", schema_id=self._schemas[full_type],
+            metadata={"offered_qos_profiles": qos_text, "topic_type_hash": type_hash(full_type)})
+        self._topics[name] = _Topic(name, full_type, qos_text, channel)
+
     def write(self, name: str, data: bytes, stamp_ns: int | None = None) -> None:
         if self.closed:
             return

@@ -17,12 +17,14 @@ from pathlib import Path
 
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.signals import SignalHandlerOptions
 
 from trigrid_agent import convert, topics
 from trigrid_agent.messages import StepReply
+from trigrid_agent.signals import StopSignal
 from trigrid_msgs import msg as tm
 
 from .mapfile import MapError
@@ -66,6 +68,7 @@ class WorldNode(Node):
         self._started = time.monotonic()
         self._step_started = 0.0
         self._running = False
+        self._rejoining: set[int] = set()
 
         incoming = {}
         for i in self.world.robot_ids:
@@ -94,6 +97,8 @@ class WorldNode(Node):
             msg = deserialize_message(data, mtype)
             if kind == "state" and msg.stage == tm.RobotState.READY:
                 self._ready.add(i)
+                if self._running and i in self.world.lost_at:
+                    self._rejoining.add(i)  # restarted with the same id: back next step
                 return
             if not self._running or msg.step != self.world.k or i not in self.world.live:
                 return
@@ -138,6 +143,11 @@ class WorldNode(Node):
 
     def _send_step(self) -> None:
         self._replies = {}
+        for i in sorted(self._rejoining):
+            if self._pubs[topics.observation(i)].get_subscription_count() >= 1:  # type: ignore[attr-defined]
+                self.get_logger().info(f"robot {i} is back: rejoins at step {self.world.k}")
+                self.world.rejoin(i)
+                self._rejoining.discard(i)
         self._step_started = time.monotonic()
         for i in sorted(self.world.live):
             obs = convert.observation_to_msg(self.world.observation(i))
@@ -158,6 +168,7 @@ class WorldNode(Node):
         }
         self.world.advance(replies)
         self._send(topics.WORLD_STATE, world_state_msg(self.world))
+        self.bag.flush()  # a world killed now still leaves every finished chunk on disk
         if self.progress is not None:
             self.progress(self.world)
         if self.world.done:
@@ -166,20 +177,36 @@ class WorldNode(Node):
             self._send_step()
 
     # ------------------------------------------------------------- the end
-    def _finish(self) -> None:
+    def _finish(self, interrupted: str = "") -> None:
+        """End the run: summary to the bag and summary.json, robots told, bag finalized.
+
+        `interrupted` names the signal when the run was stopped; then nothing is published
+        (the ROS context may be going down) but the bag and the summary are still written.
+        """
+        if self.finished:
+            return
         summary = self.world.summary()
         summary.update(policy=self.params.policy, bag=str(self.out_dir / "bag"),
                        wall_time_s=round(time.monotonic() - self._started, 3),
-                       engine="ros", params=json.loads(self.params.to_json()))
+                       engine="ros", params=json.loads(self.params.to_json()),
+                       interrupted=bool(interrupted))
+        if interrupted:
+            summary["end_reason"] = f"interrupted by {interrupted} at step {self.world.k}"
         self.summary = summary
         text = json.dumps(summary, indent=2, sort_keys=True)
-        self._send(topics.SUMMARY, summary_msg(summary))
-        for i in self.world.robot_ids:
-            self._send(topics.observation(i), tm.Observation(
-                header=header(), step=self.world.k, robot_id=i, finished=True))
+        if interrupted:
+            self.bag.write(topics.SUMMARY, serialize_message(summary_msg(summary)))
+        else:
+            self._send(topics.SUMMARY, summary_msg(summary))
+            for i in self.world.robot_ids:
+                self._send(topics.observation(i), tm.Observation(
+                    header=header(), step=self.world.k, robot_id=i, finished=True))
         self.bag.close()
         (self.out_dir / "summary.json").write_text(text + "\n")
         self.finished = True
+
+    def interrupt(self, signal_name: str) -> None:
+        self._finish(interrupted=signal_name)
 
     def _fail(self, why: str) -> None:
         self.error = why
@@ -193,7 +220,9 @@ class WorldNode(Node):
             self.bag.close()
 
 def main(argv: list[str] | None = None) -> int:
-    rclpy.init(args=argv if argv is not None else sys.argv)
+    stop = StopSignal()
+    rclpy.init(args=argv if argv is not None else sys.argv,
+               signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         def progress(world: World) -> None:
@@ -205,14 +234,15 @@ def main(argv: list[str] | None = None) -> int:
         node = WorldNode(progress=progress)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while rclpy.ok() and not node.finished:
+        while rclpy.ok() and not node.finished and not stop:
             executor.spin_once(timeout_sec=0.1)
+        if stop:
+            node.interrupt(stop.name)
+            return stop.exit_code
         if node.error:
             print(f"world: {node.error}", file=sys.stderr)
             return 1
         return 0 if node.summary and node.summary["complete"] else 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 130
     except (MapError, FileExistsError) as exc:
         print(f"world: {exc}", file=sys.stderr)
         return 2
