@@ -97,6 +97,10 @@ def params_from_args(args: argparse.Namespace) -> RunParams:
     params = RunParams.from_mapping(base)
     given = {f: getattr(args, opt) for opt, f in OPTION_FIELDS.items()
              if getattr(args, opt, None) is not None}
+    for key in ("side", "sensing_range", "comm_range"):
+        if key in given and not given[key] > 0:  # also catches NaN
+            flag = "--" + key.replace("_", "-")
+            raise UsageError(f"{flag} must be a positive number, got {given[key]}")
     return replace(params, **given)
 
 
@@ -127,6 +131,8 @@ def validate(params: RunParams) -> RunParams:
 
 # ---------------------------------------------------------------------- run
 def cmd_run(args: argparse.Namespace) -> int:
+    if not 0.05 <= args.step_timeout <= 3600:
+        raise UsageError(f"--step-timeout must be between 0.05 and 3600 s, got {args.step_timeout}")
     params = validate(params_from_args(args))
     out = Path(args.out) if args.out else default_out(params)
     check_out_dir(out)
@@ -289,8 +295,9 @@ def _run_processes(params: RunParams, out: Path, progress: ProgressLine,
             while world.poll() is None and not stop:
                 time.sleep(0.1)
             if stop:
-                # The world finishes the bag and writes an interrupted summary on SIGINT.
-                group.signal("world", signal.SIGINT)
+                # Pass the signal on: the world finishes the bag and writes a summary that
+                # names it; the robots are stopped after.
+                group.signal("world", stop.signum or signal.SIGINT)
                 try:
                     world.wait(timeout=3.0)
                 except subprocess.TimeoutExpired:
@@ -322,12 +329,19 @@ def _run_processes(params: RunParams, out: Path, progress: ProgressLine,
 
 
 # ------------------------------------------------------------------ parser
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors on one line like every other trigrid error."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"trigrid: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="trigrid",
         description="Decentralized multi-robot search of an unknown area on a triangular grid.",
     )
-    sub = parser.add_subparsers(dest="verb", required=True)
+    sub = parser.add_subparsers(dest="verb", required=True, parser_class=_Parser)
     run = sub.add_parser("run", help="run one search and record it",
                          description="Run one search: stage 1 (grid consensus) then stage 2 "
                          "(random search with the stop rule) on one map.")

@@ -21,6 +21,9 @@ from trigrid_agent.grid import Point as XY
 
 DEFAULT_MAP = "paper_like"
 SQRT3 = math.sqrt(3.0)
+MAX_VERTICES = 200_000   # grid vertices a map may hold
+MAX_COORDINATE = 1e6     # metres
+MAX_SENSING_SIDES = 20   # sensing cost grows with (rs / side) ** 2
 
 
 class MapError(ValueError):
@@ -53,6 +56,8 @@ class WorldMap:
             self.start, self.text,
         )
         check_ranges(out.side, out.sensing_range, out.comm_range)
+        if out.side != self.side:
+            check_grid_fits(out.free, out.side)
         return out
 
 
@@ -87,7 +92,7 @@ def load(spec: str | None = None) -> WorldMap:
 
 def _number(value: Any, what: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise MapError(f"{what} must be a number, got {value!r}")
+        raise MapError(f"{what} must be a number, got {value!r:.60}")
     x = float(value)
     if not math.isfinite(x):
         raise MapError(f"{what} must be finite, got {value!r}")
@@ -100,8 +105,12 @@ def _points(value: Any, what: str, minimum: int) -> list[XY]:
     pts: list[XY] = []
     for i, p in enumerate(value):
         if not isinstance(p, list) or len(p) != 2:
-            raise MapError(f"{what} point {i} must be [x, y], got {p!r}")
-        pts.append((_number(p[0], f"{what} point {i} x"), _number(p[1], f"{what} point {i} y")))
+            raise MapError(f"{what} point {i} must be [x, y], got {p!r:.60}")
+        xy = (_number(p[0], f"{what} point {i} x"), _number(p[1], f"{what} point {i} y"))
+        if max(abs(xy[0]), abs(xy[1])) > MAX_COORDINATE:
+            raise MapError(f"{what} point {i} is {max(map(abs, xy)):.3g} m from the origin "
+                           f"(at most {MAX_COORDINATE:.0e}): give coordinates in metres")
+        pts.append(xy)
     if len(pts) < minimum:
         raise MapError(f"{what} needs at least {minimum} points, got {len(pts)}")
     return pts
@@ -122,11 +131,31 @@ def check_ranges(side: float, rs: float, rc: float) -> None:
     for name, v in (("grid side", side), ("sensing_range", rs), ("comm_range", rc)):
         if not math.isfinite(v) or v <= 0:
             raise MapError(f"{name} must be a positive number, got {v}")
+    if rs > MAX_SENSING_SIDES * side:
+        raise MapError(f"sensing_range {rs:g} is {rs / side:.3g} grid sides (at most "
+                       f"{MAX_SENSING_SIDES}): lower it or use a larger grid side")
     if rc < SQRT3 * rs * (1 - 1e-12):
         raise MapError(
             f"comm_range {rc} is below sqrt(3)*sensing_range = {SQRT3 * rs:.4f}: "
             "the paper requires rc >= sqrt(3)*rs; raise comm_range or lower sensing_range"
         )
+
+
+def check_grid_fits(free: Polygon, side: float) -> None:
+    """W must hold a vertex of whatever grid the robots agree on, and not absurdly many."""
+    cell = SQRT3 / 2.0 * side * side
+    cells = free.area / cell if cell > 0 else math.inf
+    if cells > MAX_VERTICES:
+        raise MapError(f"the map holds about {cells:,.0f} grid vertices (at most "
+                       f"{MAX_VERTICES:,}): use a larger grid side or a smaller region")
+    # The triangular grid's covering radius is side/sqrt(3): a disk that large holds a vertex
+    # of every grid of that side, a smaller free space may hold none.
+    need = side / SQRT3
+    have = shapely.maximum_inscribed_circle(free, tolerance=need / 100).length
+    if have < need * (1 - 1e-6):
+        raise MapError(f"the free space is too narrow for a grid of side {side:g}: it must hold "
+                       f"a disk of radius side/sqrt(3) = {need:.3g} m (its widest is "
+                       f"{have:.3g} m); use a smaller grid side")
 
 
 def parse(text: str, origin: str = "<map>") -> WorldMap:
@@ -136,6 +165,8 @@ def parse(text: str, origin: str = "<map>") -> WorldMap:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
         raise MapError(f"map {origin} is not valid YAML{where}") from None
+    if data is None:
+        raise MapError(f"map {origin} is empty: it needs boundary, obstacles, grid and robots")
     if not isinstance(data, dict):
         raise MapError(f"map {origin} must be a YAML mapping of boundary, obstacles, grid, robots")
     unknown = set(data) - {"name", "boundary", "obstacles", "grid", "robots", "start"}
@@ -172,6 +203,7 @@ def parse(text: str, origin: str = "<map>") -> WorldMap:
             f"the free space is split into {len(getattr(free, 'geoms', []))} parts by the "
             "obstacles: robots cannot search all of it; join the parts or remove an obstacle"
         )
+    check_grid_fits(free, side)
     start = None
     if data.get("start") is not None:
         start = tuple(_points(data["start"], "start", 1))
@@ -179,5 +211,10 @@ def parse(text: str, origin: str = "<map>") -> WorldMap:
             if not free.covers(Point(p)):
                 raise MapError(f"start {i + 1} {list(p)} is not in the free space: move it "
                                "inside the boundary and outside every obstacle")
+        for i in range(len(start)):
+            for j in range(i):
+                if math.dist(start[i], start[j]) < 1e-6 * side:
+                    raise MapError(f"starts {j + 1} and {i + 1} are the same point: robots "
+                                   "on one point cannot measure a bearing to each other")
     shapely.prepare(free)
     return WorldMap(name, boundary, obstacles, free, side, rs, rc, start, text)

@@ -56,8 +56,8 @@ class WorldConfig:
             raise MapError(f"seed must be a non-negative integer, got {self.seed}")
         if self.frames not in FRAMES:
             raise MapError(f"frames must be one of {FRAMES}, got {self.frames!r}")
-        if self.max_steps < 1:
-            raise MapError(f"max_steps must be at least 1, got {self.max_steps}")
+        if not 1 <= self.max_steps <= 10_000_000:
+            raise MapError(f"max_steps must be between 1 and 10000000, got {self.max_steps}")
         if not 0.0 <= self.message_loss < 1.0:
             raise MapError(f"message_loss must be in [0, 1), got {self.message_loss}")
         if self.comm_delay < 0:
@@ -158,6 +158,10 @@ class World:
         rng = np.random.default_rng([cfg.seed, 0])
         self._loss_rng = np.random.default_rng([cfg.seed, 0, 1])
         self.robot_ids = list(range(1, cfg.robots + 1))
+        room = self.wmap.free.area / (math.sqrt(3) / 2 * self.wmap.side ** 2)
+        if cfg.robots > max(1.0, room / 2):
+            raise MapError(f"{cfg.robots} robots do not fit on this map (about {room:.0f} "
+                           "grid vertices): use fewer robots or a smaller grid side")
         if self.wmap.start is not None:
             if len(self.wmap.start) < cfg.robots:
                 raise MapError(f"the map gives {len(self.wmap.start)} start points but "

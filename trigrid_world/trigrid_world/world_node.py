@@ -189,6 +189,7 @@ class WorldNode(Node):
         summary.update(policy=self.params.policy, bag=str(self.out_dir / "bag"),
                        wall_time_s=round(time.monotonic() - self._started, 3),
                        engine="ros", params=json.loads(self.params.to_json()),
+                       ros_domain_id=self.domain_id(),
                        interrupted=bool(interrupted))
         if interrupted:
             summary["end_reason"] = f"interrupted by {interrupted} at step {self.world.k}"
@@ -204,6 +205,9 @@ class WorldNode(Node):
         self.bag.close()
         (self.out_dir / "summary.json").write_text(text + "\n")
         self.finished = True
+
+    def domain_id(self) -> int:
+        return int(self.context.get_domain_id())
 
     def interrupt(self, signal_name: str) -> None:
         self._finish(interrupted=signal_name)

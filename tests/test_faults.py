@@ -1,0 +1,175 @@
+"""Faults: robots die and come back, the radio drops and delays, runs are interrupted or
+their world is killed. The team finishes, or the run fails cleanly; no recording is lost."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import TRIGRID
+from trigrid_world import engine
+from trigrid_world.bagfile import read, recover
+from trigrid_world.inspect import report
+from trigrid_world.launcher import agent_command
+from trigrid_world.params import RunParams
+
+
+def start(out: Path, *args: str) -> subprocess.Popen:
+    return subprocess.Popen([str(TRIGRID), "run", "--out", str(out), "--quiet", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def wait_for_clock(out: Path, proc: subprocess.Popen, timeout: float = 60) -> None:
+    deadline = time.monotonic() + timeout
+    log = out / "logs" / "world.log"
+    while time.monotonic() < deadline:
+        if log.exists() and "starting the clock" in log.read_text(errors="replace"):
+            return
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    raise AssertionError("the run never started")
+
+
+def pids_of(out: Path) -> list[int]:
+    """Processes whose command line names this run's output directory."""
+    found = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+            except OSError:
+                continue
+            if str(out) + "/" in cmd and int(d.name) != os.getpid():
+                found.append(int(d.name))
+    return found
+
+
+def pid_of(out: Path, needle: str) -> int:
+    for pid in pids_of(out):
+        cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+        if needle in cmd:
+            return pid
+    raise AssertionError(f"no process {needle!r}")
+
+
+@pytest.mark.parametrize("trial", range(3))
+def test_a_killed_robot_is_marked_lost_and_the_rest_finish(tmp_path, trial):
+    rng = np.random.default_rng(trial)
+    victim = int(rng.integers(1, 5))
+    out = tmp_path / "run"
+    proc = start(out, "--map", "paper_like", "--robots", "4", "--seed", str(10 + trial),
+                 "--step-timeout", "1.0")
+    wait_for_clock(out, proc)
+    time.sleep(float(rng.uniform(0.1, 0.8)))
+    os.kill(pid_of(out, f"robot_id:={victim} "), signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=240)
+    assert proc.returncode == 0, stdout + stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"]
+    assert list(summary["lost"]) == [str(victim)]
+    rep = report(read(out / "bag"))
+    assert any(e["event"] == f"robot {victim} lost" for e in rep["events"])
+    assert rep["robot_stats"][victim - 1]["lost"]
+    assert not pids_of(out), "no process of the run may outlive it"
+
+
+def test_a_restarted_robot_rejoins(tmp_path):
+    out = tmp_path / "run"
+    proc = start(out, "--map", "paper_like", "--robots", "3", "--seed", "1", "--step-timeout",
+                 "1.0")
+    wait_for_clock(out, proc)
+    time.sleep(0.3)
+    world = pid_of(out, "trigrid_world.world_node")
+    env = dict(kv.split("=", 1) for kv in
+               Path(f"/proc/{world}/environ").read_bytes().decode().split("\0") if "=" in kv)
+    os.kill(pid_of(out, "robot_id:=2 "), signal.SIGKILL)
+    log = out / "logs" / "world.log"
+    deadline = time.monotonic() + 30
+    while "marked lost" not in log.read_text() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    back = subprocess.Popen(agent_command(out / "params.yaml", 2), env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        stdout, stderr = proc.communicate(timeout=240)
+        assert proc.returncode == 0, stdout + stderr
+        assert back.wait(timeout=15) == 0, "the restarted robot ends with the run"
+    finally:
+        back.kill()
+    events = [e["event"] for e in report(read(out / "bag"))["events"]]
+    assert events == ["robot 2 lost", "robot 2 rejoined"]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"] and summary["lost"] == {}
+
+
+@pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_interrupting_a_run_ends_everything_and_keeps_the_bag(tmp_path, sig, code):
+    out = tmp_path / "run"
+    proc = start(out, "--robots", "1", "--seed", "6")  # a long single-robot search
+    wait_for_clock(out, proc)
+    time.sleep(1.0)
+    t0 = time.monotonic()
+    proc.send_signal(sig)
+    stdout, stderr = proc.communicate(timeout=15)
+    assert proc.returncode == code, stdout + stderr
+    deadline = t0 + 5.0
+    while pids_of(out) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not pids_of(out), "every child ends within 5 s"
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["interrupted"] and not summary["complete"]
+    assert signal.Signals(sig).name in summary["end_reason"]
+    run = read(out / "bag")
+    assert not run.truncated and run.steps and run.summary["interrupted"]
+    assert (out / "bag" / "metadata.yaml").exists()
+
+
+def test_a_killed_world_leaves_a_recoverable_bag(tmp_path):
+    out = tmp_path / "run"
+    proc = start(out, "--robots", "1", "--seed", "6")
+    wait_for_clock(out, proc)
+    time.sleep(1.5)
+    os.kill(pid_of(out, "trigrid_world.world_node"), signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=30)
+    assert proc.returncode == 1
+    assert "died of signal 9" in stderr and len(stderr.strip().splitlines()) == 1
+    time.sleep(0.5)
+    assert not pids_of(out), "the robots end when their world is gone"
+    run = read(out / "bag")
+    assert run.truncated and len(run.steps) > 10
+    fixed, n = recover(out / "bag", tmp_path / "fixed")
+    assert n >= 6 * len(run.steps)  # obs, inbox, outbox, state, move, world state
+    from rosbags.rosbag2 import Reader
+
+    with Reader(fixed) as r:
+        assert r.message_count == n
+    again = read(fixed)
+    assert not again.truncated and len(again.steps) == len(run.steps)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_stage_1_and_2_complete_with_30_percent_loss(seed):
+    w = engine.run(RunParams(map="paper_like", robots=6, seed=seed, message_loss=0.3))
+    s = w.summary()
+    assert s["complete"] and w.visited == w.vertices
+    assert s["radio_delivered"] < 0.75 * s["radio_sent"]  # the loss really happened
+    assert w.grid_spread() < 1e-4
+
+
+@pytest.mark.parametrize("delay", [1, 3])
+def test_delayed_radio_still_completes(delay):
+    w = engine.run(RunParams(map="corridors", robots=5, seed=2, comm_delay=delay,
+                             message_loss=0.1))
+    assert w.summary()["complete"] and w.visited == w.vertices
+
+
+def test_loss_is_seeded():
+    a = engine.run(RunParams(robots=4, seed=3, message_loss=0.3))
+    b = engine.run(RunParams(robots=4, seed=3, message_loss=0.3))
+    assert a.trajectory == b.trajectory and a.summary() == b.summary()

@@ -1,0 +1,112 @@
+"""Isolation: two runs at once never hear each other; DDS stays on loopback; a robot's inbox
+is written by the world alone."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import time
+from pathlib import Path
+
+from rclpy.executors import SingleThreadedExecutor
+
+from conftest import TRIGRID
+from trigrid_agent import topics
+from trigrid_agent.agent_node import AgentNode
+from trigrid_world import engine
+from trigrid_world.launcher import agent_parameters
+from trigrid_world.params import RunParams
+from trigrid_world.world_node import WorldNode
+
+
+def test_two_runs_at_once_do_not_hear_each_other(tmp_path):
+    runs = {"a": ("corridors", "4", "3"), "b": ("corridors", "4", "4")}
+    procs = {
+        k: subprocess.Popen([str(TRIGRID), "run", "--map", m, "--robots", n, "--seed", s,
+                             "--out", str(tmp_path / k), "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        for k, (m, n, s) in runs.items()
+    }
+    for p in procs.values():
+        out, err = p.communicate(timeout=300)
+        assert p.returncode == 0, out + err
+    domains = set()
+    for k, (m, n, s) in runs.items():
+        summary = json.loads((tmp_path / k / "summary.json").read_text())
+        want = engine.run(RunParams(map=m, robots=int(n), seed=int(s))).summary()
+        # Had one run heard the other, its steps would differ from the lone direct run.
+        assert summary["search_steps"] == want["search_steps"]
+        assert summary["path_lengths"] == want["path_lengths"]
+        domains.add(summary["ros_domain_id"])
+    assert len(domains) == 2
+
+
+def _udp_sockets_of(pid: int) -> list[str]:
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    local = []
+    for table in ("/proc/net/udp", "/proc/net/udp6"):
+        for line in Path(table).read_text().splitlines()[1:]:
+            cols = line.split()
+            if cols[9] in inodes:
+                local.append(cols[1])
+    return local
+
+
+def test_dds_listens_on_loopback_only(ros_context, tmp_path):
+    """The participant's DDS ports (7400 + 250 * domain + ...) are bound to 127.0.0.1."""
+    params = RunParams(map="corridors", robots=2, seed=0)
+    world = WorldNode(params, tmp_path, context=ros_context)
+    agents = [AgentNode(i, context=ros_context, **agent_parameters(world.params))
+              for i in (1, 2)]
+    ex = SingleThreadedExecutor(context=ros_context)
+    for n in (world, *agents):
+        ex.add_node(n)
+    try:
+        t0 = time.monotonic()
+        while not world.finished and time.monotonic() - t0 < 60:
+            ex.spin_once(timeout_sec=0.1)
+        domain = int(os.environ["ROS_DOMAIN_ID"])
+        base = 7400 + 250 * domain
+        dds = [a for a in _udp_sockets_of(os.getpid())
+               if base <= int(a.split(":")[1], 16) < base + 250]
+        assert dds, "no DDS socket found"
+        assert all(a.split(":")[0] == "0100007F" for a in dds), dds  # 127.0.0.1
+    finally:
+        ex.shutdown()
+        for n in (world, *agents):
+            n.destroy_node()
+    assert world.finished and world.summary["complete"]
+
+
+def test_only_the_world_writes_a_robots_inbox(ros_context, tmp_path):
+    """Robots publish only on their own outbox; inboxes have one publisher: the world."""
+    params = RunParams(map="corridors", robots=3, seed=0)
+    world = WorldNode(params, tmp_path, context=ros_context)
+    agents = [AgentNode(i, context=ros_context, **agent_parameters(world.params))
+              for i in (1, 2, 3)]
+    ex = SingleThreadedExecutor(context=ros_context)
+    for n in (world, *agents):
+        ex.add_node(n)
+    try:
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 2:
+            ex.spin_once(timeout_sec=0.05)
+        for i in (1, 2, 3):
+            pubs = world.get_publishers_info_by_topic(topics.inbox(i))
+            assert [p.node_name for p in pubs] == ["world"]
+            subs = world.get_subscriptions_info_by_topic(topics.inbox(i))
+            assert [(s.node_namespace, s.node_name) for s in subs] == [(f"/robot_{i}", "agent")]
+            outs = world.get_publishers_info_by_topic(topics.outbox(i))
+            assert [(p.node_namespace, p.node_name) for p in outs] == [(f"/robot_{i}", "agent")]
+    finally:
+        ex.shutdown()
+        for n in (world, *agents):
+            n.destroy_node()
