@@ -11,6 +11,7 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>trigrid_msgs</exec_depend>
   <exec_depend>trigrid_agent</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -24,6 +24,7 @@ LATCHED_QOS = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 
+CLOCK = "/clock"  # rosgraph_msgs/Clock: step k of the run is k seconds of sim time
 RUN_INFO = "/trigrid/run_info"
 WORLD_STATE = "/trigrid/world_state"
 SUMMARY = "/trigrid/summary"

@@ -13,6 +13,7 @@ from pathlib import Path
 from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import Point32, Polygon
 from rclpy.serialization import serialize_message
+from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header
 
 from trigrid_agent import convert, topics
@@ -32,6 +33,7 @@ def run_topics(robot_ids: list[int]) -> list[tuple[str, type, object]]:
     """(topic, type, QoS) of every topic of a run, world topics first."""
     q, latched = topics.STEP_QOS, topics.LATCHED_QOS
     out: list[tuple[str, type, object]] = [
+        (topics.CLOCK, Clock, q),
         (topics.RUN_INFO, tm.RunInfo, latched),
         (topics.WORLD_STATE, tm.WorldState, q),
         (topics.SUMMARY, tm.RunSummary, latched),
@@ -99,6 +101,11 @@ def world_state_msg(world: World) -> tm.WorldState:
     )
 
 
+def clock_msg(step: int) -> Clock:
+    """The run's step clock as ROS sim time, so nodes with use_sim_time follow the run."""
+    return Clock(clock=TimeMsg(sec=int(step), nanosec=0))
+
+
 def summary_msg(summary: dict) -> tm.RunSummary:
     return tm.RunSummary(header=header(), complete=bool(summary["complete"]),
                          summary_json=json.dumps(summary, indent=2, sort_keys=True))
@@ -119,6 +126,7 @@ class DirectRecorder:
     def step(self, world: World, observations: dict[int, Observation],
              inboxes: dict[int, list[RadioMessage]], replies: dict[int, StepReply]) -> None:
         """One step: call after `world.advance(replies)`."""
+        self._write(topics.CLOCK, clock_msg(world.k - 1))
         for i in sorted(observations):
             k = observations[i].step
             self._write(topics.inbox(i), convert.batch_to_msg(k, i, inboxes[i]))

@@ -30,7 +30,15 @@ from trigrid_msgs import msg as tm
 from .mapfile import MapError
 from .params import RunParams
 from .recorder import BagRecorder
-from .run_record import header, run_info_msg, run_topics, summary_msg, type_name, world_state_msg
+from .run_record import (
+    clock_msg,
+    header,
+    run_info_msg,
+    run_topics,
+    summary_msg,
+    type_name,
+    world_state_msg,
+)
 from .world import World
 
 Progress = Callable[[World], None]
@@ -143,6 +151,7 @@ class WorldNode(Node):
 
     def _send_step(self) -> None:
         self._replies = {}
+        self._send(topics.CLOCK, clock_msg(self.world.k))
         for i in sorted(self._rejoining):
             if self._pubs[topics.observation(i)].get_subscription_count() >= 1:  # type: ignore[attr-defined]
                 self.get_logger().info(f"robot {i} is back: rejoins at step {self.world.k}")

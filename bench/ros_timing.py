@@ -1,0 +1,88 @@
+"""Wall time per step and memory per robot process of a multi-process ROS run.
+
+    . scripts/env.sh && python bench/ros_timing.py [--robots 12] [--map paper_like] [--seed 3]
+
+Starts `trigrid run` with one process per robot, samples the resident memory (VmRSS) of every
+robot process while it runs, then reads the bag: wall time per step is the time between the
+first and the last /trigrid/world_state divided by the steps between them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+from mcap.reader import make_reader
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def rss_kib(pid: int) -> int | None:
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    except OSError:
+        return None
+    return None
+
+
+def robot_pids(out: Path) -> list[int]:
+    pids = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+            except OSError:
+                continue
+            if "trigrid_agent.agent_node" in cmd and str(out) in cmd:
+                pids.append(int(d.name))
+    return pids
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--robots", type=int, default=12)
+    ap.add_argument("--map", default="paper_like")
+    ap.add_argument("--seed", type=int, default=3)
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory(prefix="trigrid-bench-") as tmp:
+        out = Path(tmp) / "run"
+        t0 = time.monotonic()
+        proc = subprocess.Popen([str(ROOT / "scripts" / "trigrid"), "run", "--map", args.map,
+                                 "--robots", str(args.robots), "--seed", str(args.seed),
+                                 "--out", str(out), "--quiet", "--no-plot"],
+                                stdout=subprocess.PIPE, text=True)
+        samples: dict[int, int] = {}
+        while proc.poll() is None:
+            for pid in robot_pids(out):
+                kib = rss_kib(pid)
+                if kib:
+                    samples[pid] = max(samples.get(pid, 0), kib)
+            time.sleep(0.2)
+        wall = time.monotonic() - t0
+        summary = json.loads((out / "summary.json").read_text())
+        with (out / "bag" / "trigrid_0.mcap").open("rb") as fh:
+            stamps = [m.log_time for _s, c, m in make_reader(fh).iter_messages(
+                topics=["/trigrid/world_state"])]
+    steps = len(stamps) - 1
+    per_step = (stamps[-1] - stamps[0]) / 1e9 / steps
+    print(f"map {args.map}, {args.robots} robot processes, seed {args.seed}: "
+          f"complete {summary['complete']}, {summary['steps']} steps")
+    print(f"whole command: {wall:.1f} s wall (start-up, discovery, run, bag)")
+    print(f"wall time per step: {1000 * per_step:.1f} ms (over {steps} steps)")
+    if samples:
+        vals = sorted(samples.values())
+        print(f"peak RSS per robot process: median {statistics.median(vals) / 1024:.1f} MiB, "
+              f"min {vals[0] / 1024:.1f} MiB, max {vals[-1] / 1024:.1f} MiB "
+              f"({len(vals)} processes)")
+    return 0 if summary["complete"] else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
