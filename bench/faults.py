@@ -24,22 +24,10 @@ import numpy as np
 
 from trigrid_world import engine
 from trigrid_world.bagfile import read
+from trigrid_world.launcher import processes_of
 from trigrid_world.params import RunParams
 
 TRIGRID = Path(__file__).resolve().parents[1] / "scripts" / "trigrid"
-
-
-def procs_of(out: Path) -> dict[int, str]:
-    found = {}
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode()
-            except OSError:
-                continue
-            if str(out) + "/" in cmd:
-                found[int(d.name)] = cmd
-    return found
 
 
 def started(out: Path, proc: subprocess.Popen) -> bool:
@@ -64,14 +52,14 @@ def kill_trial(rng: np.random.Generator, seed: int) -> bool:
         if not started(out, proc):
             return False
         time.sleep(float(rng.uniform(0.0, 1.0)))
-        for pid, cmd in procs_of(out).items():
+        for pid, cmd in processes_of(out).items():
             if f"robot_id:={victim} " in cmd:
                 os.kill(pid, signal.SIGKILL)
         proc.wait(timeout=300)
         s = json.loads((out / "summary.json").read_text())
         time.sleep(0.3)
         return (proc.returncode == 0 and s["complete"] and list(s["lost"]) == [str(victim)]
-                and not procs_of(out))
+                and not processes_of(out))
 
 
 def signal_trial(sig: int) -> bool:
@@ -86,9 +74,9 @@ def signal_trial(sig: int) -> bool:
         t0 = time.monotonic()
         proc.send_signal(sig)
         proc.wait(timeout=15)
-        while procs_of(out) and time.monotonic() - t0 < 5:
+        while processes_of(out) and time.monotonic() - t0 < 5:
             time.sleep(0.05)
-        ok = proc.returncode == 128 + sig and not procs_of(out)
+        ok = proc.returncode == 128 + sig and not processes_of(out)
         s = json.loads((out / "summary.json").read_text())
         run = read(out / "bag")
         return ok and s["interrupted"] and not run.truncated and bool(run.steps)

@@ -19,6 +19,8 @@ from pathlib import Path
 
 from mcap.reader import make_reader
 
+from trigrid_world.launcher import processes_of
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -30,19 +32,6 @@ def rss_kib(pid: int) -> int | None:
     except OSError:
         return None
     return None
-
-
-def robot_pids(out: Path) -> list[int]:
-    pids = []
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode()
-            except OSError:
-                continue
-            if "trigrid_agent.agent_node" in cmd and str(out) in cmd:
-                pids.append(int(d.name))
-    return pids
 
 
 def main() -> int:
@@ -60,7 +49,7 @@ def main() -> int:
                                 stdout=subprocess.PIPE, text=True)
         samples: dict[int, int] = {}
         while proc.poll() is None:
-            for pid in robot_pids(out):
+            for pid in [p for p, c in processes_of(out).items() if "agent_node" in c]:
                 kib = rss_kib(pid)
                 if kib:
                     samples[pid] = max(samples.get(pid, 0), kib)

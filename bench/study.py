@@ -19,36 +19,18 @@ import numpy as np
 
 
 def one(task: tuple[int, int]) -> dict:
-    from trigrid_agent.robot import Robot, RobotParams
-    from trigrid_world.mapfile import MapError, parse
-    from trigrid_world.random_maps import random_map_text
-    from trigrid_world.world import World, WorldConfig
+    from trigrid_world.engine import drive
+    from trigrid_world.random_maps import random_run
 
     base, index = task
-    rng = np.random.default_rng([base, index])
-    while True:
-        text = random_map_text(rng, f"random-{base}-{index}")
-        try:
-            wmap = parse(text, "random")
-        except MapError:
-            continue
-        n = int(rng.integers(1, 16))
-        seed = int(rng.integers(1_000_000))
-        try:
-            world = World(wmap, WorldConfig(robots=n, seed=seed, max_steps=50_000))
-        except MapError:
-            continue  # the team does not fit: draw another map
-        break
-    robots = {i: Robot(i, RobotParams(side=wmap.side, team_size=n), seed)
-              for i in world.robot_ids}
-    while not world.done:
-        world.advance({i: robots[i].step(world.observation(i), world.inbox(i))
-                       for i in sorted(world.live)})
+    world, robots = random_run(np.random.default_rng([base, index]), max_robots=15,
+                               name=f"random-{base}-{index}")
+    drive(world, robots)
     s = world.summary()
-    return {"index": index, "robots": n, "seed": seed, "vertices": s["vertices"],
-            "consensus_steps": s["consensus_steps"], "search_steps": s["search_steps"],
-            "complete": s["complete"], "end_reason": s["end_reason"],
-            "map": text if not s["complete"] else None}
+    return {"index": index, "robots": world.config.robots, "seed": world.config.seed,
+            "vertices": s["vertices"], "consensus_steps": s["consensus_steps"],
+            "search_steps": s["search_steps"], "complete": s["complete"],
+            "end_reason": s["end_reason"], "map": None if s["complete"] else world.wmap.text}
 
 
 def quantiles(xs: list[int]) -> str:

@@ -134,20 +134,11 @@ paths = st.sampled_from([
 ])
 
 
-def _mutate(doc: dict, path: tuple, value) -> dict:
-    d = copy.deepcopy(doc)
-    node = d
-    for key in path[:-1]:
-        node = node[key]
-    node[path[-1]] = value
-    return d
-
-
 @settings(max_examples=150, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(path=paths, value=st.sampled_from(JUNK) | st.floats() | st.text(max_size=5))
 def test_property_malformed_maps_fail_cleanly(tmp_path_factory, capsys, path, value):
-    doc = _mutate(GOOD, path, value)
+    doc = _set(GOOD, path, value)
     try:
         parse(yaml.safe_dump(doc), "m")
     except MapError:

@@ -17,7 +17,7 @@ from conftest import TRIGRID
 from trigrid_world import engine
 from trigrid_world.bagfile import read, recover
 from trigrid_world.inspect import report
-from trigrid_world.launcher import agent_command
+from trigrid_world.launcher import agent_command, processes_of
 from trigrid_world.params import RunParams
 
 
@@ -38,22 +38,11 @@ def wait_for_clock(out: Path, proc: subprocess.Popen, timeout: float = 60) -> No
 
 
 def pids_of(out: Path) -> list[int]:
-    """Processes whose command line names this run's output directory."""
-    found = []
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode()
-            except OSError:
-                continue
-            if str(out) + "/" in cmd and int(d.name) != os.getpid():
-                found.append(int(d.name))
-    return found
+    return list(processes_of(out))
 
 
 def pid_of(out: Path, needle: str) -> int:
-    for pid in pids_of(out):
-        cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+    for pid, cmd in processes_of(out).items():
         if needle in cmd:
             return pid
     raise AssertionError(f"no process {needle!r}")

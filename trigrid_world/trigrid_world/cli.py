@@ -266,6 +266,7 @@ def _run_processes(params: RunParams, out: Path, progress: ProgressLine,
         write_parameter_file,
     )
 
+    out = out.resolve()  # children find their parameters, and are found, by this path
     out.mkdir(parents=True, exist_ok=True)
     param_file = out / "params.yaml"
     write_parameter_file(param_file, params, out, step_timeout)

@@ -45,10 +45,14 @@ def step(world: World, robots: dict[int, Robot]) -> Exchange:
     return Exchange(obs, inboxes, replies)
 
 
-def run(params: RunParams, on_step: StepHook | None = None) -> World:
-    world, robots = build(params)
+def drive(world: World, robots: dict[int, Robot], on_step: StepHook | None = None) -> World:
+    """Step until the world says the run is over."""
     while not world.done:
         exchange = step(world, robots)
         if on_step is not None:
             on_step(world, exchange)
     return world
+
+
+def run(params: RunParams, on_step: StepHook | None = None) -> World:
+    return drive(*build(params), on_step)

@@ -98,6 +98,23 @@ def agent_command(param_file: Path, robot_id: int) -> list[str]:
             "--params-file", str(param_file)]
 
 
+def processes_of(out_dir: Path) -> dict[int, str]:
+    """pid -> command line of every process that names a run's output directory: the world
+    and the robots get their parameter file from there. Empty once a run has ended cleanly."""
+    needle = str(Path(out_dir).resolve()) + "/"
+    found = {}
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit() or int(d.name) == os.getpid():
+            continue
+        try:
+            cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if needle in cmd:
+            found[int(d.name)] = cmd
+    return found
+
+
 def _die_with_parent() -> None:
     """In the child: get SIGTERM when the parent dies, so no run leaves orphans behind."""
     try:

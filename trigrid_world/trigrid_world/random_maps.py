@@ -12,7 +12,10 @@ import numpy as np
 import yaml
 from shapely.geometry import MultiPoint
 
+from trigrid_agent.robot import Robot, RobotParams
+
 from .mapfile import MapError, WorldMap, parse
+from .world import World, WorldConfig
 
 
 def _star(rng: np.random.Generator, cx: float, cy: float, r: float, n: int) -> list[list[float]]:
@@ -51,3 +54,22 @@ def random_map(rng: np.random.Generator, name: str = "random") -> WorldMap:
         except MapError:
             continue
     raise RuntimeError("could not draw a valid random map")
+
+
+def random_run(rng: np.random.Generator, max_robots: int, seed: int | None = None,
+               max_steps: int = 50_000, name: str = "random") -> tuple[World, dict[int, Robot]]:
+    """A random map, a team of 1..max_robots and a seed, ready to step.
+
+    Draws again until the team fits on the map.
+    """
+    while True:
+        wmap = random_map(rng, name)
+        n = int(rng.integers(1, max_robots + 1))
+        s = int(rng.integers(1_000_000)) if seed is None else seed
+        try:
+            world = World(wmap, WorldConfig(robots=n, seed=s, max_steps=max_steps))
+        except MapError:
+            continue
+        robots = {i: Robot(i, RobotParams(side=wmap.side, team_size=n), s)
+                  for i in world.robot_ids}
+        return world, robots
