@@ -14,6 +14,9 @@
         <interfaceWhiteList>
           <address>127.0.0.1</address>
         </interfaceWhiteList>
+        <!-- Discovery on localhost probes this many participant ids per domain: one per
+             process, so a run can have well over the default 32 robots. -->
+        <maxInitialPeersRange>128</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="trigrid_loopback" is_default_profile="true">

@@ -75,6 +75,11 @@ class AgentNode(Node):
         self._announce()
 
     def _announce(self) -> None:
+        # READY means: the world's readers of all our topics are matched, so no reply of ours
+        # can be dropped for want of discovery (the world checks the other direction).
+        pubs = (self._pub_move, self._pub_out, self._pub_state)
+        if any(p.get_subscription_count() < 1 for p in pubs):
+            return
         self._pub_state.publish(convert.status_to_msg(
             RobotStatus(0, self.robot_id, tm.RobotState.READY, False, 0.0, 0.0, 0.0, 0.0, 0.0)
         ))
