@@ -45,12 +45,11 @@ class ProgressLine:
         self._last = 0.0
         self._shown = False
 
-    def update(self, step: int, stage2: int, robots: int, coverage: float,
-               force: bool = False) -> None:
+    def update(self, step: int, stage2: int, robots: int, coverage: float) -> None:
         if self.quiet:
             return
         now = time.monotonic()
-        if not force and now - self._last < (0.1 if self.tty else 5.0):
+        if now - self._last < (0.1 if self.tty else 5.0):
             return
         self._last = now
         stage = "consensus" if stage2 < robots else "search"
