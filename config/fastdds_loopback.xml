@@ -15,8 +15,10 @@
           <address>127.0.0.1</address>
         </interfaceWhiteList>
         <!-- Discovery on localhost probes this many participant ids per domain: one per
-             process, so a run can have well over the default 32 robots. -->
-        <maxInitialPeersRange>128</maxInitialPeersRange>
+             process, so a run can have well over the default 32 robots. It must stay below
+             120: a domain owns 250 ports, two per participant id, and a larger range would
+             reach into the next domain's ports and let two runs discover each other. -->
+        <maxInitialPeersRange>100</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="trigrid_loopback" is_default_profile="true">
