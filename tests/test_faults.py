@@ -71,7 +71,8 @@ def test_a_killed_robot_is_marked_lost_and_the_rest_finish(tmp_path, trial):
 
 def test_a_restarted_robot_rejoins(tmp_path):
     out = tmp_path / "run"
-    proc = start(out, "--map", "paper_like", "--robots", "3", "--seed", "1", "--step-timeout",
+    # 2 robots, seed 0: about 2400 steps, long enough to restart one and see it rejoin
+    proc = start(out, "--map", "paper_like", "--robots", "2", "--seed", "0", "--step-timeout",
                  "1.0")
     wait_for_clock(out, proc)
     time.sleep(0.3)
