@@ -163,3 +163,20 @@ def test_loss_is_seeded():
     a = engine.run(RunParams(robots=4, seed=3, message_loss=0.3))
     b = engine.run(RunParams(robots=4, seed=3, message_loss=0.3))
     assert a.trajectory == b.trajectory and a.summary() == b.summary()
+
+
+def test_a_robot_dying_before_the_start_fails_the_run_at_once(tmp_path):
+    out = tmp_path / "run"
+    proc = start(out, "--robots", "12", "--seed", "1")
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        try:
+            os.kill(pid_of(out, "robot_id:=5 "), signal.SIGKILL)
+            break
+        except AssertionError:
+            time.sleep(0.02)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 1, stdout + stderr
+    assert "robot_5 exited" in stderr and len(stderr.strip().splitlines()) == 1
+    time.sleep(0.3)
+    assert not pids_of(out)

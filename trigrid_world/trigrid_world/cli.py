@@ -288,12 +288,26 @@ def _run_processes(params: RunParams, out: Path, progress: ProgressLine,
                         p = json.loads(line)
                     except ValueError:
                         continue
+                    clock_started.set()
                     progress.update(p["step"], p["stage2"], p["robots"], p["coverage"])
 
+            clock_started = threading.Event()
             reader = threading.Thread(target=pump, daemon=True)
             reader.start()
             while world.poll() is None and not stop:
                 time.sleep(0.1)
+                if not clock_started.is_set():
+                    # A robot that dies before the clock starts would keep the world waiting
+                    # for ready_timeout: say so now instead.
+                    dead = [n for n, p in group.procs.items()
+                            if n != "world" and p.poll() is not None]
+                    if dead:
+                        group.stop()
+                        log = logs / f"{dead[0]}.log"
+                        tail = log.read_text(errors="replace").strip().splitlines()
+                        raise RunError(f"{dead[0]} exited with code "
+                                       f"{group.procs[dead[0]].returncode} before the run "
+                                       f"started: {tail[-1] if tail else 'no output'} ({log})")
             if stop:
                 # Pass the signal on: the world finishes the bag and writes a summary that
                 # names it; the robots are stopped after.
