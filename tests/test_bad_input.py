@@ -10,7 +10,7 @@ maps:   missing file, empty file, not YAML, not a mapping, unknown key, no bound
         starts outside W or inside an obstacle, two starts on one point, fewer starts than
         robots
 options: --robots 0/-1/100000, --seed -1, --max-steps 0/huge, --message-loss 1.5,
-        --comm-delay -1, --step-timeout 0, --consensus-tolerance 0, --agree-steps 0,
+        --comm-delay -1, --step-timeout 0, --consensus-tolerance 0/NaN/5, --agree-steps 0,
         --frames bogus, a non-integer --robots, an unknown option, a params file of the wrong
         shape, an output directory that is not empty
 bags:   a missing path, a text file, an empty directory (test_inspect.py)
@@ -104,6 +104,7 @@ def test_each_bad_map(case, tmp_path, capsys):
     ["--agree-steps", "0"], ["--frames", "bogus"], ["--robots", "two"], ["--nope"],
     ["--side", "0"], ["--sensing-range", "nan"], ["--comm-range", "-3"],
     ["--robots", "3", "--map", "/no/such/map.yaml"], ["--isolation-steps", "0"],
+    ["--consensus-tolerance", "nan"], ["--consensus-tolerance", "5"],
 ])
 def test_each_bad_option(args, tmp_path, capsys):
     code, err = run_cli(["run", "--out", str(tmp_path / "o"), *args], capsys)

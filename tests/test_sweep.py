@@ -37,3 +37,14 @@ def test_sweep_writes_rows_and_resumes(tmp_path):
     r = subprocess.run(cmd[:3] + ["paper_like"] + cmd[4:], capture_output=True, text=True,
                        timeout=60)
     assert r.returncode == 2 and "other parameters" in r.stderr
+
+
+def test_sweep_with_ros_nodes_gives_the_direct_rows(tmp_path):
+    common = ["--map", "corridors", "--robots", "3", "--trials", "1", "--first-seed", "5",
+              "--jobs", "1", "--quiet"]
+    for engine_name in ("ros", "direct"):
+        r = subprocess.run([str(TRIGRID), "sweep", *common, "--engine", engine_name,
+                            "--out", str(tmp_path / engine_name)],
+                           capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stderr
+    assert rows(tmp_path / "ros" / "sweep.csv") == rows(tmp_path / "direct" / "sweep.csv")

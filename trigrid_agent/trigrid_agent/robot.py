@@ -55,10 +55,11 @@ class RobotParams:
     max_delay: int = 0  # radio delay in steps the robot must be ready to decode
 
     def __post_init__(self) -> None:
-        if self.side <= 0:
+        if not self.side > 0:  # "not >" also refuses NaN
             raise ValueError("side must be positive")
-        if self.consensus_tolerance <= 0:
-            raise ValueError("consensus_tolerance must be positive")
+        if not 0 < self.consensus_tolerance < 0.1:
+            raise ValueError(f"consensus_tolerance must be in (0, 0.1), got "
+                             f"{self.consensus_tolerance}")
         if self.agree_steps < 1:
             raise ValueError("agree_steps must be at least 1")
         if self.isolation_steps < 1:

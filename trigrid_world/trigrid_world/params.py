@@ -44,6 +44,11 @@ class RunParams:
             want = type(getattr(cls(), key))
             if want is float and isinstance(value, int) and not isinstance(value, bool):
                 value = float(value)
+            if want is float and isinstance(value, str):
+                try:  # YAML 1.1 reads 1e-6 (no dot) as a string
+                    value = float(value)
+                except ValueError:
+                    pass
             if not isinstance(value, want) or isinstance(value, bool) != (want is bool):
                 raise MapError(f"parameter {key} must be {want.__name__}, got {value!r}")
             out[key] = value

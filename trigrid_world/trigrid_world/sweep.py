@@ -14,8 +14,10 @@ import sys
 import tempfile
 import time
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
+
+import yaml
 
 from .params import RunParams
 
@@ -36,7 +38,7 @@ def one_run(params: RunParams, engine: str) -> dict:
             out = Path(tmp) / "run"
             cmd = [sys.executable, "-m", "trigrid_world.cli", "run", "--in-process", "--quiet",
                    "--out", str(out), "--params-file", str(Path(tmp) / "p.yaml")]
-            (Path(tmp) / "p.yaml").write_text(json.dumps(json.loads(params.to_json())))
+            (Path(tmp) / "p.yaml").write_text(yaml.safe_dump(asdict(params)))
             r = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
             if r.returncode not in (0, 1) or not (out / "summary.json").exists():
                 raise SweepError(f"run failed: {r.stderr.strip().splitlines()[-1:]}")
