@@ -66,17 +66,19 @@ def check_against_direct(out: Path, params: RunParams, summary: dict) -> None:
     assert states[-1].visited == states[-1].vertices == want["vertices"]
 
 
-@pytest.mark.parametrize("map_name,robots,seed", [
-    ("paper_like", 3, 0), ("corridors", 4, 5), ("paper_like", 7, 9), ("random:3", 5, 1),
-    ("random:8", 3, 4),
+@pytest.mark.parametrize("map_name,robots,seed,extra", [
+    ("paper_like", 3, 0, {}), ("corridors", 4, 5, {}), ("paper_like", 7, 9, {}),
+    ("random:3", 5, 1, {}), ("random:8", 3, 4, {}),
+    ("corridors", 4, 2, {"message_loss": 0.3, "comm_delay": 1}),
+    ("paper_like", 3, 1, {"frames": "shared"}),
 ])
 def test_in_process_run_completes_and_matches_direct_engine(ros_context, tmp_path, map_name,
-                                                            robots, seed):
+                                                            robots, seed, extra):
     if map_name.startswith("random:"):
         text = random_map(np.random.default_rng(int(map_name[7:]))).text
         map_name = str(tmp_path / "random.yaml")
         Path(map_name).write_text(text)
-    params = RunParams(map=map_name, robots=robots, seed=seed)
+    params = RunParams(map=map_name, robots=robots, seed=seed, **extra)
     world = WorldNode(params, tmp_path, context=ros_context)
     resolved = world.params
     agents = [AgentNode(i, context=ros_context, **agent_parameters(resolved))
