@@ -45,6 +45,10 @@ class ProgressLine:
         self._last = 0.0
         self._shown = False
 
+    def show(self, p: dict) -> None:
+        """Show World.progress() (or the JSON line a world process prints of it)."""
+        self.update(int(p["step"]), int(p["stage2"]), int(p["robots"]), float(p["coverage"]))
+
     def update(self, step: int, stage2: int, robots: int, coverage: float) -> None:
         if self.quiet:
             return
@@ -185,8 +189,7 @@ def _run_direct(params: RunParams, out: Path, progress: ProgressLine) -> dict:
         while not world.done and not stop:
             ex = engine.step(world, robots)
             recorder.step(world, ex.observations, ex.inboxes, ex.replies)
-            s = world.snapshot()
-            progress.update(s.step, sum(st == 2 for st in s.stages), len(world.live), s.coverage)
+            progress.show(world.progress())
     finally:
         stop.restore()
     summary = world.summary() | {"policy": params.policy, "bag": str(out / "bag"),
@@ -216,8 +219,7 @@ def _run_in_process(params: RunParams, out: Path, progress: ProgressLine,
         from .world_node import WorldNode
 
         def on_step(world) -> None:
-            s = world.snapshot()
-            progress.update(s.step, sum(st == 2 for st in s.stages), len(world.live), s.coverage)
+            progress.show(world.progress())
 
         from rclpy.signals import SignalHandlerOptions
 
@@ -289,7 +291,7 @@ def _run_processes(params: RunParams, out: Path, progress: ProgressLine,
                     except ValueError:
                         continue
                     clock_started.set()
-                    progress.update(p["step"], p["stage2"], p["robots"], p["coverage"])
+                    progress.show(p)
 
             clock_started = threading.Event()
             reader = threading.Thread(target=pump, daemon=True)

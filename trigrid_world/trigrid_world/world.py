@@ -408,6 +408,12 @@ class World:
             events=tuple(self.events.get(self.k, ())),
         )
 
+    def progress(self) -> dict[str, float | int]:
+        """What a progress line shows; cheap, unlike snapshot()."""
+        n = len(self.vertices)
+        return {"step": self.k, "stage2": sum(self.stages[i] == SEARCH for i in self.live),
+                "robots": len(self.live), "coverage": round(len(self.visited) / n, 4) if n else 0.0}
+
     def grid_spread(self) -> float:
         """Largest heading disagreement of any live robot's grid with the common grid."""
         if self.reference is None:

@@ -239,10 +239,7 @@ def main(argv: list[str] | None = None) -> int:
     node = None
     try:
         def progress(world: World) -> None:
-            s = world.snapshot()
-            print(json.dumps({"step": s.step, "stage2": sum(st == 2 for st in s.stages),
-                              "robots": len(world.live), "coverage": round(s.coverage, 4)}),
-                  flush=True)
+            print(json.dumps(world.progress()), flush=True)
 
         node = WorldNode(progress=progress)
         executor = SingleThreadedExecutor()
