@@ -81,7 +81,8 @@ class AgentNode(Node):
         if any(p.get_subscription_count() < 1 for p in pubs):
             return
         self._pub_state.publish(convert.status_to_msg(
-            RobotStatus(0, self.robot_id, tm.RobotState.READY, False, 0.0, 0.0, 0.0, 0.0, 0.0)
+            RobotStatus(0, self.robot_id, tm.RobotState.READY, False, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        policy=self.robot.params.policy)
         ))
 
     def _on_obs(self, m: tm.Observation) -> None:

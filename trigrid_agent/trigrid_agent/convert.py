@@ -72,6 +72,8 @@ def radio_to_msg(r: RadioMessage) -> tm.RadioMessage:
         q=point(r.qx, r.qy),
         map=[tm.MapEntry(x=x, y=y, state=st)
              for x, y, st in zip(r.map.x, r.map.y, r.map.state, strict=True)],
+        has_target=r.target is not None,
+        target=point(*r.target) if r.target is not None else point(0.0, 0.0),
     )
 
 
@@ -88,6 +90,7 @@ def radio_from_msg(m: tm.RadioMessage) -> RadioMessage:
         qy=m.q.y,
         map=MapFragment(tuple(e.x for e in m.map), tuple(e.y for e in m.map),
                         tuple(e.state for e in m.map)),
+        target=(m.target.x, m.target.y) if m.has_target else None,
     )
 
 
@@ -126,6 +129,7 @@ def status_to_msg(s: RobotStatus) -> tm.RobotState:
         visited_vertices=s.visited,
         open_vertices=s.open,
         grid_origin=s.origin,
+        policy=s.policy,
     )
 
 
@@ -144,4 +148,5 @@ def status_from_msg(m: tm.RobotState) -> RobotStatus:
         visited=m.visited_vertices,
         open=m.open_vertices,
         origin=m.grid_origin,
+        policy=m.policy,
     )

@@ -66,6 +66,7 @@ class RadioMessage:
     qx: float
     qy: float
     map: MapFragment = field(default_factory=MapFragment)
+    target: tuple[float, float] | None = None  # the sender's declared target, link frame
 
 
 @dataclass(frozen=True)
@@ -94,6 +95,7 @@ class RobotStatus:
     visited: int = 0
     open: int = 0
     origin: int = 0
+    policy: str = ""
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import consensus, search
+from . import consensus, policy
 from .frames import Link
 from .grid import Grid, Label, Point, is_neighbour, same_lattice
 from .messages import (
@@ -64,8 +64,7 @@ class RobotParams:
             raise ValueError("agree_steps must be at least 1")
         if self.isolation_steps < 1:
             raise ValueError("isolation_steps must be at least 1")
-        if self.policy not in search.POLICIES:
-            raise ValueError(f"unknown policy {self.policy!r}; choose from {search.POLICIES}")
+        policy.check(self.policy)
 
 
 @dataclass
@@ -75,6 +74,7 @@ class Decoded:
     origin: int
     grid: Grid
     entries: list[tuple[Label, int]]
+    target: Label | None = None
 
 
 @dataclass
@@ -93,6 +93,7 @@ class Robot:
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng([self.seed, self.robot_id])
+        self.policy = policy.make(self.params.policy, self.rng)
         self.agreement = consensus.Agreement(
             self.params.consensus_tolerance,
             self.params.agree_steps,
@@ -147,6 +148,7 @@ class Robot:
                 fresh.mark(new.label(old.vertex(label)), state)
         self.robot_map = fresh
         self.peers = {}
+        self.policy.reset()
         self.grid, self.origin, self.stage = new, best.origin, SEARCH
         return not relabel
 
@@ -180,16 +182,30 @@ class Robot:
         here = grid.label(pos)
         self.robot_map.mark(here, VISITED)
         candidates: list[Label] = []
+        unreachable: list[Label] = []
         for sv in obs.sensed:
             label = grid.label((sv.x, sv.y))
             if not sv.free:
                 self.robot_map.mark(label, BLOCKED)
-            elif sv.reachable and is_neighbour(here, label):
-                self.robot_map.mark(label, OPEN)
-                candidates.append(label)
-        nxt = search.choose_next(candidates, self.robot_map, self.rng)
+            elif is_neighbour(here, label):
+                if sv.reachable:
+                    self.robot_map.mark(label, OPEN)
+                    candidates.append(label)
+                else:
+                    unreachable.append(label)
+        others = tuple(
+            (pos[0] + n.range * math.cos(n.bearing), pos[1] + n.range * math.sin(n.bearing))
+            for n in obs.neighbours if n.bearing_valid
+        )
+        view = policy.View(here, tuple(candidates), self.robot_map, grid, tuple(unreachable),
+                           others, self._claims(decoded), obs.step)
+        nxt = self.policy.choose(view)
         self.stopped = nxt is None
         return pos if nxt is None else grid.vertex(nxt)
+
+    def _claims(self, decoded: list[Decoded]) -> dict[int, Label]:
+        return {d.sender: d.target for d in decoded
+                if d.target is not None and d.stage == SEARCH and d.origin == self.origin}
 
     def _nearest_free_vertex(self, obs: Observation, pos: Point, yield_to_lower: bool) -> Point:
         """C[q, theta](p) over the free, reachable vertices the robot senses (eq. 2).
@@ -254,10 +270,20 @@ class Robot:
                 else:
                     self.rejected_entries += 1
             ledger.learn(entries)
-        return Decoded(m.sender, m.stage, m.origin, grid, entries)
+        target = None
+        if m.target is not None and self.grid is not None and same_grid:
+            (tx,), (ty,) = link.decode_points(np.array([m.target[0]]), np.array([m.target[1]]))
+            label = self.grid.label((float(tx), float(ty)))
+            v = self.grid.vertex(label)
+            if math.hypot(v[0] - tx, v[1] - ty) <= SNAP * self.params.side:
+                target = label
+        return Decoded(m.sender, m.stage, m.origin, grid, entries, target)
 
     def _reply(self, obs: Observation, target: Point, grid_next: Grid) -> StepReply:
         _, links = self._geometry[obs.step]
+        claim = None
+        if self.stage == SEARCH and self.grid is not None and self.policy.target is not None:
+            claim = self.grid.vertex(self.policy.target)
         outbox = []
         for peer in sorted(links):
             link = links[peer]
@@ -276,6 +302,10 @@ class Robot:
                         tuple(xs.tolist()), tuple(ys.tolist()), tuple(delta.values())
                     )
             (qx,), (qy,) = link.encode_points(np.array([grid_next.qx]), np.array([grid_next.qy]))
+            declared = None
+            if claim is not None:
+                (tx,), (ty,) = link.encode_points(np.array([claim[0]]), np.array([claim[1]]))
+                declared = (float(tx), float(ty))
             outbox.append(
                 RadioMessage(
                     sender=self.robot_id,
@@ -288,6 +318,7 @@ class Robot:
                     qx=float(qx),
                     qy=float(qy),
                     map=fragment,
+                    target=declared,
                 )
             )
         move = MoveCommand(
@@ -308,5 +339,6 @@ class Robot:
             visited=self.robot_map.visited_count,
             open=self.robot_map.open_count,
             origin=self.origin,
+            policy=self.params.policy,
         )
         return StepReply(move, tuple(outbox), status)

@@ -8,3 +8,5 @@ uint32 grid_origin    # stage 2: id of the robot that fixed the sender's grid; 0
 float64 theta         # sender's theta in the sender->receiver frame
 geometry_msgs/Point q # sender's q in the sender->receiver frame
 MapEntry[] map        # what the receiver may lack, not the whole map
+bool has_target       # the sender declares the vertex it is heading for (stage 2)
+geometry_msgs/Point target  # that vertex in the sender->receiver frame

@@ -12,3 +12,4 @@ geometry_msgs/Point position  # own frame
 uint32 known_vertices
 uint32 visited_vertices
 uint32 open_vertices
+string policy                 # the stage-2 policy this robot runs (all robots of a run agree)

@@ -122,6 +122,15 @@ def random_starts(wmap: WorldMap, n: int, rng: np.random.Generator) -> list[XY]:
 
 def vertex_set(wmap: WorldMap, ref: Grid, robots: list[XY]) -> set[Label]:
     """T^: vertices of grid `ref` in W reachable along free edges from the robots' vertices."""
+    return set(vertex_distances(wmap, ref, robots))
+
+
+def vertex_distances(wmap: WorldMap, ref: Grid, robots: list[XY]) -> dict[Label, int]:
+    """T^ with each vertex's grid distance (steps along free edges) to the nearest robot.
+
+    A breadth-first search from all the robots' vertices at once, so the distances come free
+    with the set.
+    """
     free = wmap.free
     tol = COVER_TOL * wmap.side
     roots = []
@@ -130,8 +139,8 @@ def vertex_set(wmap: WorldMap, ref: Grid, robots: list[XY]) -> set[Label]:
         v = ref.vertex(lb)
         if math.hypot(v[0] - p[0], v[1] - p[1]) <= tol and free.covers(Point(v)):
             roots.append(lb)
-    seen: set[Label] = set(roots)
-    queue = deque(roots)
+    seen: dict[Label, int] = dict.fromkeys(roots, 0)
+    queue = deque(seen)
     while queue:
         u = queue.popleft()
         pu = ref.vertex(u)
@@ -140,9 +149,22 @@ def vertex_set(wmap: WorldMap, ref: Grid, robots: list[XY]) -> set[Label]:
                 continue
             pw = ref.vertex(w)
             if free.covers(Point(pw)) and free.covers(LineString([pu, pw])):
-                seen.add(w)
+                seen[w] = seen[u] + 1
                 queue.append(w)
     return seen
+
+
+def lower_bound(vertices: int, robots: int, farthest: int) -> int:
+    """No team finishes sooner: each robot first-visits at most one vertex a step, and the
+    farthest vertex is `farthest` steps from every robot. max(ceil((|T^| - n) / n), e)."""
+    return max(-(-(vertices - robots) // robots), farthest, 0)
+
+
+def lb_ratio(search_steps: int | None, bound: int | None) -> float | None:
+    """search_steps / lower_bound; None while either is unknown or the bound is 0."""
+    if search_steps is None or not bound:
+        return None
+    return round(search_steps / bound, 4)
 
 
 @dataclass
@@ -192,6 +214,8 @@ class World:
         self.complete_step: int | None = None
         self.reference: Grid | None = None        # the common grid, world frame
         self.vertices: set[Label] = set()         # T^
+        self.farthest = 0                         # e: grid steps from the team to T^'s far end
+        self.lower_bound: int | None = None       # no search can take fewer steps
         self.visited: set[Label] = set()
         self.visits: dict[int, set[Label]] = {i: set() for i in self.robot_ids}
         self.first_visits: dict[int, int] = {i: 0 for i in self.robot_ids}
@@ -364,7 +388,10 @@ class World:
         ref = self._world_grid(ref_id)
         assert ref is not None
         self.reference = ref
-        self.vertices = vertex_set(self.wmap, ref, [self.positions[i] for i in sorted(self.live)])
+        dist = vertex_distances(self.wmap, ref, [self.positions[i] for i in sorted(self.live)])
+        self.vertices = set(dist)
+        self.farthest = max(dist.values(), default=0)
+        self.lower_bound = lower_bound(len(dist), len(self.live), self.farthest)
 
     # ------------------------------------------------------------ robot loss
     def mark_lost(self, i: int) -> None:
@@ -436,6 +463,9 @@ class World:
             "vertices": len(self.vertices),
             "consensus_steps": self.consensus_steps,
             "search_steps": search,
+            "lower_bound": self.lower_bound,
+            "farthest_vertex": self.farthest if self.lower_bound is not None else None,
+            "lb_ratio": lb_ratio(search, self.lower_bound),
             "steps": self.k,
             "complete": complete,
             "end_reason": self.end_reason,

@@ -1,4 +1,4 @@
-"""Stage 2: the random search rule (eq. 4) and the stop rule (eq. 5)."""
+"""The paper's stage-2 rule, kept bit for bit: eq. (4) and the stop rule (5)."""
 
 from __future__ import annotations
 
@@ -6,10 +6,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .grid import Label
-from .robot_map import RobotMap
-
-POLICIES = ("paper",)
+from ..grid import Label
+from ..robot_map import RobotMap
+from .base import Policy, View
 
 
 def choose_next(
@@ -31,3 +30,9 @@ def choose_next(
         return None
     return ordered[int(rng.integers(len(ordered)))]
 
+
+class Paper(Policy):
+    name = "paper"
+
+    def choose(self, view: View) -> Label | None:
+        return choose_next(view.candidates, view.robot_map, self.rng)

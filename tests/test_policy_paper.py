@@ -3,8 +3,8 @@ from collections import Counter
 import numpy as np
 
 from trigrid_agent.messages import OPEN, VISITED
+from trigrid_agent.policy.paper import choose_next
 from trigrid_agent.robot_map import RobotMap
-from trigrid_agent.search import choose_next
 
 
 def test_eq_4_prefers_unvisited_and_draws_uniformly():

@@ -1,0 +1,48 @@
+"""What a stage-2 policy sees at a vertex, and the interface every policy implements.
+
+A policy only ever sees what its robot knows: its own map (grid labels of its own grid), the
+free neighbours it can reach now, the neighbours it perceives by range and bearing, and what
+peers within rc told it over the radio (their targets, re-expressed in its labels). Every
+policy keeps the stop rule (5): with no unvisited vertex in the map, the robot stays.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..grid import Grid, Label, Point
+from ..robot_map import RobotMap
+
+
+@dataclass(frozen=True)
+class View:
+    here: Label
+    candidates: tuple[Label, ...]        # free neighbours with a free edge: aleph(p)
+    robot_map: RobotMap
+    grid: Grid                           # the robot's own grid (own frame)
+    unreachable: tuple[Label, ...] = ()  # free neighbours whose edge leaves W
+    others: tuple[Point, ...] = ()       # perceived robots within rc, own frame
+    claims: dict[int, Label] = field(default_factory=dict)  # peers' targets, our labels
+    step: int = 0
+
+
+class Policy:
+    """Base class: choose where to go next; None to stay (eq. 5)."""
+
+    name = ""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+
+    def choose(self, view: View) -> Label | None:
+        raise NotImplementedError
+
+    @property
+    def target(self) -> Label | None:
+        """The vertex the robot is heading for, for peers to read (None: none declared)."""
+        return None
+
+    def reset(self) -> None:
+        """The robot adopted another grid: labels of the old one mean nothing now."""
