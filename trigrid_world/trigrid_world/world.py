@@ -17,6 +17,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Point
 
+from trigrid_agent import wire_size
 from trigrid_agent.frames import Frame
 from trigrid_agent.grid import Grid, Label, heading_difference, neighbours, same_lattice
 from trigrid_agent.grid import Point as XY
@@ -210,6 +211,9 @@ class World:
         self._mail: dict[int, dict[int, list[RadioMessage]]] = {}
         self.radio_sent = 0
         self.radio_delivered = 0
+        self.radio_bytes = 0                      # serialized outboxes (RadioBatch), all steps
+        self.radio_map_bytes = 0                  # of them: what map fragments added
+        self.robot_steps = 0                      # replies: one outbox each
         self.consensus_steps: int | None = None
         self.complete_step: int | None = None
         self.reference: Grid | None = None        # the common grid, world frame
@@ -305,6 +309,10 @@ class World:
         due = self.k + 1 + self.config.comm_delay
         loss = self.config.message_loss
         for i in sorted(self.live):
+            total, map_bytes = wire_size.batch_sizes(replies[i].outbox)
+            self.radio_bytes += total
+            self.radio_map_bytes += map_bytes
+            self.robot_steps += 1
             near = {n.id for n in self.neighbours_of(i) if n.bearing_valid}
             for m in replies[i].outbox:
                 if m.sender != i:
@@ -477,5 +485,10 @@ class World:
             "lost": {str(i): k for i, k in sorted(self.lost_at.items())},
             "radio_sent": self.radio_sent,
             "radio_delivered": self.radio_delivered,
+            "radio_bytes": self.radio_bytes,
+            "radio_bytes_per_robot_step": (round(self.radio_bytes / self.robot_steps, 3)
+                                           if self.robot_steps else 0.0),
+            "radio_map_share": (round(self.radio_map_bytes / self.radio_bytes, 4)
+                                if self.radio_bytes else 0.0),
             "grid_heading_spread": self.grid_spread(),
         }

@@ -1,0 +1,69 @@
+"""The radio budget: wire_size gives exactly the bytes rclpy's serializer puts on the wire."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from rclpy.serialization import serialize_message
+
+from trigrid_agent import convert, wire_size
+from trigrid_agent.messages import MapFragment, RadioMessage
+from trigrid_world import engine
+from trigrid_world.params import RunParams
+
+
+def random_message(rng: np.random.Generator, entries: int, target: bool) -> RadioMessage:
+    xs = tuple(float(v) for v in rng.normal(0, 10, entries))
+    ys = tuple(float(v) for v in rng.normal(0, 10, entries))
+    states = tuple(int(v) for v in rng.integers(1, 4, entries))
+    return RadioMessage(
+        sender=int(rng.integers(1, 200)), receiver=int(rng.integers(1, 200)),
+        seq=int(rng.integers(0, 2**32)), ack=int(rng.integers(-1, 2**40)),
+        stage=int(rng.integers(1, 3)), origin=int(rng.integers(0, 200)),
+        theta=float(rng.uniform(-4, 4)), qx=float(rng.normal()), qy=float(rng.normal()),
+        map=MapFragment(xs, ys, states),
+        target=(float(rng.normal()), float(rng.normal())) if target else None,
+    )
+
+
+def wire(step: int, robot: int, msgs: list[RadioMessage]) -> bytes:
+    return serialize_message(convert.batch_to_msg(step, robot, msgs))
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_batch_size_is_the_serialized_size(seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(25):
+        n = int(rng.integers(0, 7))
+        msgs = [random_message(rng, int(rng.choice([0, 0, 1, 2, 3, 17, 200])),
+                               bool(rng.integers(2))) for _ in range(n)]
+        data = wire(int(rng.integers(0, 2**31)), int(rng.integers(1, 200)), msgs)
+        total, map_bytes = wire_size.batch_sizes(msgs)
+        assert wire_size.batch_size(msgs) == total == len(data)
+        bare = [RadioMessage(**{**m.__dict__, "map": MapFragment()}) for m in msgs]
+        assert map_bytes == len(data) - len(wire(0, 1, bare))
+        assert wire_size.raw_map_bytes(data) == map_bytes
+        assert (map_bytes > 0) == any(len(m.map) for m in msgs)
+
+
+def test_raw_map_bytes_refuses_what_is_not_a_batch():
+    with pytest.raises(ValueError):
+        wire_size.raw_map_bytes(b"\x00\x01\x00\x00")
+    data = wire(3, 1, [random_message(np.random.default_rng(0), 3, True)])
+    with pytest.raises(ValueError):
+        wire_size.raw_map_bytes(data + b"\x00" * 8)
+
+
+def test_the_world_counts_every_outbox_byte():
+    """radio_bytes_per_robot_step is the serialized outboxes over the replies of the run."""
+    sizes: list[int] = []
+
+    def on_step(world, ex) -> None:
+        for i, r in ex.replies.items():
+            sizes.append(len(wire(r.move.step, i, list(r.outbox))))
+
+    world = engine.run(RunParams(map="corridors", robots=4, seed=3), on_step)
+    s = world.summary()
+    assert s["radio_bytes"] == sum(sizes)
+    assert s["radio_bytes_per_robot_step"] == round(sum(sizes) / len(sizes), 3)
+    assert 0 < s["radio_map_share"] < 1
