@@ -13,6 +13,10 @@ options: --robots 0/-1/100000, --seed -1, --max-steps 0/huge, --message-loss 1.5
         --comm-delay -1, --step-timeout 0, --consensus-tolerance 0/NaN/5, --agree-steps 0,
         --frames bogus, a non-integer --robots, an unknown option, a params file of the wrong
         shape, an output directory that is not empty
+policies: an unknown name in `run --policy`, in `sweep --policy` (alone or in a list), in a
+        params file, in a ROS parameter file's /world or /**/agent section, as the world node's
+        or an agent node's ROS parameter; robots of one run with different policies (a ROS
+        parameter file, in-process nodes, the CLI's in-process and process paths)
 bags:   a missing path, a text file, an empty directory (test_inspect.py)
 """
 
@@ -20,12 +24,16 @@ from __future__ import annotations
 
 import copy
 import math
+import subprocess
+import sys
+import time
 
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from trigrid_agent.policy import POLICIES
 from trigrid_world import cli
 from trigrid_world.mapfile import MapError, parse
 
@@ -125,6 +133,204 @@ def test_bad_params_file_and_busy_out_dir(tmp_path, capsys):
     code, err = run_cli(["run", "--out", str(busy)], capsys)
     assert code == 2 and "not empty" in err
     assert [p.name for p in busy.iterdir()] == ["x"]
+
+
+# ------------------------------------------------------------------ policies
+def assert_names_the_choices(err: str) -> None:
+    assert all(p in err for p in POLICIES), f"the choices must be named: {err}"
+
+
+def other_policy() -> str:
+    return next(p for p in POLICIES if p != "paper")
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "--policy", "bogus"],
+    ["run", "--engine", "direct", "--policy", "bogus"],
+    ["sweep", "--policy", "bogus"],
+    ["sweep", "--policy", "paper,bogus"],
+    ["sweep", "--policy", ","],
+])
+def test_an_unknown_policy_on_the_command_line(argv, tmp_path, capsys):
+    code, err = run_cli([*argv, "--out", str(tmp_path / "o")], capsys)
+    assert_clean_failure(code, err, tmp_path / "o")
+    assert_names_the_choices(err)
+
+
+def test_every_registered_policy_is_a_choice(tmp_path, capsys):
+    """The choices come from the registry: each is accepted by run and sweep alike."""
+    for verb in ("run", "sweep"):
+        try:
+            cli.build_parser().parse_args([verb, "--help"])
+        except SystemExit:
+            pass
+        out = capsys.readouterr().out
+        assert all(p in out for p in POLICIES), out
+    ns = cli.build_parser().parse_args(["run", "--policy", POLICIES[-1]])
+    assert cli.params_from_args(ns).policy == POLICIES[-1]
+    assert cli.parse_policies(",".join(POLICIES)) == list(POLICIES)
+
+
+PARAM_FILES = {
+    "plain": "policy: bogus\n",
+    "ros world": "/world:\n  ros__parameters:\n    policy: bogus\n",
+    "ros agent": ("/world:\n  ros__parameters:\n    policy: paper\n"
+                  "/**/agent:\n  ros__parameters:\n    policy: bogus\n"),
+}
+
+
+@pytest.mark.parametrize("verb", ["run", "sweep"])
+@pytest.mark.parametrize("case", sorted(PARAM_FILES))
+def test_an_unknown_policy_in_a_params_file(verb, case, tmp_path, capsys):
+    pf = tmp_path / "p.yaml"
+    pf.write_text(PARAM_FILES[case])
+    code, err = run_cli([verb, "--params-file", str(pf), "--out", str(tmp_path / "o")], capsys)
+    assert_clean_failure(code, err, tmp_path / "o")
+    assert_names_the_choices(err)
+
+
+def test_a_ros_parameter_file_with_two_policies_is_refused(tmp_path, capsys):
+    pf = tmp_path / "p.yaml"
+    other = other_policy()
+    pf.write_text(f"/world:\n  ros__parameters:\n    policy: paper\n"
+                  f"/**/agent:\n  ros__parameters:\n    policy: {other}\n")
+    code, err = run_cli(["run", "--params-file", str(pf), "--out", str(tmp_path / "o")], capsys)
+    assert_clean_failure(code, err, tmp_path / "o")
+    assert "paper" in err and other in err
+
+
+@pytest.fixture
+def domain_env():
+    from trigrid_world.launcher import private_domain, ros_env
+
+    with private_domain() as domain:
+        yield ros_env(domain)
+
+
+@pytest.mark.parametrize("node", ["trigrid_agent.agent_node", "trigrid_world.world_node"])
+def test_an_unknown_policy_as_a_nodes_ros_parameter(node, domain_env, tmp_path):
+    out = tmp_path / "o"
+    cmd = [sys.executable, "-m", node, "--ros-args", "-p", "policy:=bogus",
+           "-p", "robot_id:=1" if "agent" in node else f"out_dir:={out}"]
+    r = subprocess.run(cmd, env=domain_env, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert "unknown policy 'bogus'" in r.stderr
+    assert_names_the_choices(r.stderr)
+    assert not out.exists()
+
+
+def spin_until(executor, done, timeout: float = 30.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not done() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+
+
+def test_the_world_node_refuses_robots_with_another_policy(ros_context, tmp_path):
+    from rclpy.executors import SingleThreadedExecutor
+
+    from trigrid_agent.agent_node import AgentNode
+    from trigrid_world.launcher import agent_parameters
+    from trigrid_world.params import RunParams
+    from trigrid_world.world_node import WorldNode
+
+    out = tmp_path / "o"
+    other = other_policy()
+    world = WorldNode(RunParams(map="corridors", robots=3), out, context=ros_context)
+    apar = agent_parameters(world.params)
+    agents = [AgentNode(i, context=ros_context, **(apar | {"policy": other} if i == 2 else apar))
+              for i in world.world.robot_ids]
+    executor = SingleThreadedExecutor(context=ros_context)
+    for n in (world, *agents):
+        executor.add_node(n)
+    try:
+        spin_until(executor, lambda: world.finished)
+    finally:
+        executor.shutdown()
+        for n in (world, *agents):
+            n.destroy_node()
+    assert world.finished and world.refused and world.summary is None
+    assert world.error is not None and "\n" not in world.error
+    assert "robot 2" in world.error and f"'{other}'" in world.error and "'paper'" in world.error
+    assert world.world.k == 0, "the clock never started"
+    assert not out.exists(), "a refused run leaves nothing behind"
+
+
+def test_a_robot_restarted_with_another_policy_may_not_rejoin(ros_context, tmp_path):
+    """During a run the world cannot refuse the whole run: it keeps the robot out instead."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    from trigrid_agent.agent_node import AgentNode
+    from trigrid_world.launcher import agent_parameters
+    from trigrid_world.params import RunParams
+    from trigrid_world.world_node import WorldNode
+
+    other = other_policy()
+    world = WorldNode(RunParams(map="corridors", robots=3, seed=1), tmp_path / "o",
+                      context=ros_context)
+    world.step_timeout = 0.5
+    apar = agent_parameters(world.params)
+    agents = {i: AgentNode(i, context=ros_context, **apar) for i in world.world.robot_ids}
+    executor = SingleThreadedExecutor(context=ros_context)
+    for n in (world, *agents.values()):
+        executor.add_node(n)
+    impostor = None
+    try:
+        spin_until(executor, lambda: world.world.k >= 3)
+        executor.remove_node(agents[2])
+        agents.pop(2).destroy_node()  # robot 2 dies ...
+        spin_until(executor, lambda: 2 in world.world.lost_at)
+        impostor = AgentNode(2, context=ros_context, **(apar | {"policy": other}))
+        executor.add_node(impostor)  # ... and comes back with another policy
+        spin_until(executor, lambda: world.finished, timeout=120)
+    finally:
+        executor.shutdown()
+        for n in (world, *agents.values(), *([impostor] if impostor else [])):
+            n.destroy_node()
+    assert world.error is None and world.summary is not None
+    assert world.summary["complete"] and list(world.summary["lost"]) == ["2"]
+    events = [e for evs in world.world.events.values() for e in evs]
+    assert f"robot 2 refused: policy '{other}', not 'paper'" in events
+    assert "robot 2 rejoined" not in events
+
+
+def test_cli_in_process_refuses_robots_with_another_policy(tmp_path, capsys, monkeypatch):
+    import trigrid_agent.agent_node as agent_node
+
+    other = other_policy()
+    real = agent_node.AgentNode
+
+    def mixed(robot_id, **kw):
+        return real(robot_id, **(kw | {"policy": other} if robot_id == 3 else kw))
+
+    monkeypatch.setattr(agent_node, "AgentNode", mixed)
+    code, err = run_cli(["run", "--in-process", "--map", "corridors", "--robots", "3",
+                         "--quiet", "--out", str(tmp_path / "o")], capsys)
+    assert_clean_failure(code, err, tmp_path / "o")
+    assert "robot 3" in err and other in err and "paper" in err
+
+
+def test_cli_processes_refuse_robots_with_another_policy(tmp_path, capsys, monkeypatch):
+    from trigrid_world import launcher
+
+    other = other_policy()
+    real = launcher.agent_command
+    extra = tmp_path / "other.yaml"  # a later parameter file wins over the run's
+    extra.write_text(f"/**/agent:\n  ros__parameters:\n    policy: {other}\n")
+
+    def mixed(param_file, robot_id):
+        cmd = real(param_file, robot_id)
+        return cmd + ["--params-file", str(extra)] if robot_id == 2 else cmd
+
+    monkeypatch.setattr(launcher, "agent_command", mixed)
+    out = tmp_path / "o"
+    t0 = time.monotonic()
+    code, err = run_cli(["run", "--map", "corridors", "--robots", "3", "--quiet",
+                         "--out", str(out)], capsys)
+    assert_clean_failure(code, err, out)
+    assert "robot 2" in err and other in err and "paper" in err
+    assert time.monotonic() - t0 < 30, "the robots are stopped at once, not after a timeout"
+    assert not launcher.processes_of(out), "no process of the refused run is left"
 
 
 # ---------------------------------------------------------------- properties

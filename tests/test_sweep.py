@@ -1,9 +1,19 @@
 import csv
 import subprocess
 
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
 from conftest import TRIGRID
+from trigrid_agent.policy import POLICIES
 from trigrid_world import engine
 from trigrid_world.params import RunParams
+from trigrid_world.plots import sweep_axes
+from trigrid_world.sweep import COLUMNS, table
+
+NEW_COLUMNS = {"lower_bound", "lb_ratio", "radio_bytes_per_robot_step"}
 
 
 def rows(path):
@@ -20,12 +30,16 @@ def test_sweep_writes_rows_and_resumes(tmp_path):
     first = rows(out / "sweep.csv")
     assert len(first) == 4
     assert set(first[0]) == {"robots", "seed", "policy", "vertices", "consensus_steps",
-                             "search_steps", "complete"}
+                             "search_steps", "complete"} | NEW_COLUMNS
     for row in first:  # every row is exactly the direct run of that seed
         s = engine.run(RunParams(map="corridors", robots=int(row["robots"]),
                                  seed=int(row["seed"]))).summary()
+        assert row["policy"] == "paper"
         assert int(row["search_steps"]) == s["search_steps"]
         assert int(row["vertices"]) == s["vertices"]
+        assert int(row["lower_bound"]) == s["lower_bound"] > 0
+        assert float(row["lb_ratio"]) == s["lb_ratio"] >= 1.0
+        assert float(row["radio_bytes_per_robot_step"]) == s["radio_bytes_per_robot_step"] > 0
     assert (out / "sweep.png").stat().st_size > 10_000
     # resume: one more trial per count runs only the two new rows
     r = subprocess.run(cmd[:-6] + ["3", "--out", str(out), "--jobs", "2", "--quiet"],
@@ -39,12 +53,104 @@ def test_sweep_writes_rows_and_resumes(tmp_path):
     assert r.returncode == 2 and "other parameters" in r.stderr
 
 
+def test_a_sweep_of_several_policies_uses_the_same_seeds_and_resumes_per_policy(tmp_path):
+    out = tmp_path / "sw"
+    two = list(POLICIES[:2])
+    base = [str(TRIGRID), "sweep", "--map", "corridors", "--robots", "3,6", "--trials", "2",
+            "--out", str(out), "--jobs", "2", "--quiet"]
+    r = subprocess.run(base + ["--policy", ",".join(two)], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr
+    got = rows(out / "sweep.csv")
+    assert sorted((x["policy"], x["robots"], x["seed"]) for x in got) == sorted(
+        (p, str(n), str(s)) for p in two for n in (3, 6) for s in (0, 1))
+    for x in got:
+        s = engine.run(RunParams(map="corridors", robots=int(x["robots"]), seed=int(x["seed"]),
+                                 policy=x["policy"])).summary()
+        assert int(x["search_steps"]) == s["search_steps"], x
+    # stage 1 does not depend on the policy: same starts, same consensus, same bound
+    by_key = {(x["robots"], x["seed"]): set() for x in got}
+    for x in got:
+        by_key[(x["robots"], x["seed"])].add((x["consensus_steps"], x["lower_bound"]))
+    assert all(len(v) == 1 for v in by_key.values())
+    for p in two:  # one table per policy
+        assert f"policy {p}:" in r.stdout
+    # adding every other policy runs only their rows; the first ones stay as they were
+    r = subprocess.run(base + ["--policy", ",".join(POLICIES)], capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    again = rows(out / "sweep.csv")
+    assert again[: len(got)] == got and len(again) == 4 * len(POLICIES)
+    assert len({(x["policy"], x["robots"], x["seed"]) for x in again}) == len(again)
+
+
+def test_a_sweep_directory_with_the_old_columns_is_refused(tmp_path):
+    out = tmp_path / "old"
+    out.mkdir()
+    old = ("robots,seed,policy,vertices,consensus_steps,search_steps,complete\n"
+           "2,0,paper,188,6,1665,True\n")
+    (out / "sweep.csv").write_text(old)
+    r = subprocess.run([str(TRIGRID), "sweep", "--map", "corridors", "--robots", "2",
+                        "--trials", "1", "--out", str(out), "--quiet"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "older trigrid" in r.stderr
+    assert (out / "sweep.csv").read_text() == old
+    assert sorted(p.name for p in out.iterdir()) == ["sweep.csv"]
+
+
+def fake_rows() -> list[dict]:
+    out = []
+    for policy, scale in (("paper", 5), ("nearest", 2)):
+        for n in (2, 4):
+            for seed in range(5):
+                bound = 100 // n + seed
+                out.append({"policy": policy, "robots": str(n), "seed": str(seed),
+                            "search_steps": str(scale * bound), "complete": "True",
+                            "lower_bound": str(bound), "lb_ratio": str(float(scale))})
+    out.append({"policy": "nearest", "robots": "4", "seed": "9", "search_steps": "",
+                "complete": "False", "lower_bound": "", "lb_ratio": ""})
+    return out
+
+
+def test_sweep_picture_has_a_curve_per_policy_and_the_lower_bound():
+    fig, ax = plt.subplots()
+    sweep_axes(ax, fake_rows(), "t")
+    lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    assert set(lines) == {"paper: median, IQR band", "nearest: median, IQR band",
+                          "lower bound (median)"}
+    assert list(lines["paper: median, IQR band"].get_ydata()) == [5 * 52, 5 * 27]
+    assert list(lines["nearest: median, IQR band"].get_ydata()) == [2 * 52, 2 * 27]
+    lb = lines["lower bound (median)"]
+    assert lb.get_linestyle() == "--" and list(lb.get_ydata()) == [52, 27]
+    assert len(ax.collections) == 2, "one interquartile band per policy"
+    assert any("incomplete runs: 1" in t.get_text() for t in ax.texts)
+    plt.close(fig)
+
+
+def test_sweep_table_per_policy():
+    text = table(fake_rows())
+    paper, nearest = text.split("\n\n")
+    assert paper.startswith("policy paper:") and nearest.startswith("policy nearest:")
+    # robots runs complete median q25 q75 lb_ratio
+    assert paper.splitlines()[2].split() == ["2", "5", "5", "260", "255", "265", "5.00"]
+    assert nearest.splitlines()[3].split() == ["4", "6", "5", "54", "52", "56", "2.00"]
+
+
+def test_columns_are_the_documented_ones():
+    assert COLUMNS[-3:] == ["lower_bound", "lb_ratio", "radio_bytes_per_robot_step"]
+
+
 def test_sweep_with_ros_nodes_gives_the_direct_rows(tmp_path):
+    """Radio bytes and the lower bound included: both engines count the same bytes."""
     common = ["--map", "corridors", "--robots", "3", "--trials", "1", "--first-seed", "5",
-              "--jobs", "1", "--quiet"]
-    for engine_name in ("ros", "direct"):
-        r = subprocess.run([str(TRIGRID), "sweep", *common, "--engine", engine_name,
-                            "--out", str(tmp_path / engine_name)],
+              "--jobs", "1", "--quiet", "--policy", ",".join(POLICIES[:2])]
+    for name in ("ros", "direct"):
+        r = subprocess.run([str(TRIGRID), "sweep", *common, "--engine", name,
+                            "--out", str(tmp_path / name)],
                            capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, r.stderr
-    assert rows(tmp_path / "ros" / "sweep.csv") == rows(tmp_path / "direct" / "sweep.csv")
+    ros, direct = rows(tmp_path / "ros" / "sweep.csv"), rows(tmp_path / "direct" / "sweep.csv")
+    key = lambda x: (x["policy"], x["robots"], x["seed"])
+    assert sorted(ros, key=key) == sorted(direct, key=key)
+    assert all(float(x["radio_bytes_per_robot_step"]) > 0 for x in ros)

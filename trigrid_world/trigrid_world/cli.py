@@ -19,6 +19,8 @@ from typing import Any
 
 import yaml
 
+from trigrid_agent.policy import POLICIES
+from trigrid_agent.policy import check as check_policy
 from trigrid_agent.signals import StopSignal
 
 from .mapfile import MapError, embedded_maps
@@ -92,7 +94,8 @@ def params_from_args(args: argparse.Namespace) -> RunParams:
         except (OSError, yaml.YAMLError) as exc:
             raise UsageError(f"cannot read parameter file {path}: {exc}") from None
         if isinstance(doc, dict) and "/world" in doc:  # a ROS parameter file
-            doc = doc["/world"].get("ros__parameters", {})
+            _check_agent_sections(path, doc)
+            doc = (doc["/world"] or {}).get("ros__parameters", {})
         if not isinstance(doc, dict):
             raise UsageError(f"parameter file {path} must be a mapping of parameter: value")
         names = {f.name for f in fields(RunParams)}
@@ -105,6 +108,44 @@ def params_from_args(args: argparse.Namespace) -> RunParams:
             flag = "--" + key.replace("_", "-")
             raise UsageError(f"{flag} must be a positive number, got {given[key]}")
     return replace(params, **given)
+
+
+def _check_agent_sections(path: Path, doc: dict) -> None:
+    """The robots' sections of a ROS parameter file must name the world's policy.
+
+    `trigrid run` starts the robots with the world's parameters, so a different policy there
+    would be silently ignored; a file run by hand would start a team the world refuses.
+    """
+    world = (doc.get("/world") or {}).get("ros__parameters", {}) or {}
+    want = world.get("policy", RunParams.policy)
+    for section, body in doc.items():
+        if section == "/world" or not isinstance(body, dict):
+            continue
+        got = (body.get("ros__parameters") or {}).get("policy")
+        if got is None:
+            continue
+        try:
+            check_policy(str(got))
+        except ValueError as exc:
+            raise UsageError(f"{path}: {section}: {exc}") from None
+        if got != want:
+            raise UsageError(f"{path}: {section} runs policy {got!r} but /world runs {want!r}: "
+                             "every robot of a run must run the world's policy")
+
+
+def parse_policies(text: str) -> list[str]:
+    """A comma-separated list of policy names, each checked against the registry."""
+    names = [p.strip() for p in text.split(",") if p.strip()]
+    if not names:
+        raise UsageError(f"--policy needs one or more of {', '.join(POLICIES)}, comma-separated")
+    for name in names:
+        try:
+            check_policy(name)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+    if len(set(names)) != len(names):
+        raise UsageError(f"--policy names a policy twice: {text!r}")
+    return names
 
 
 def default_out(params: RunParams) -> Path:
@@ -268,6 +309,7 @@ def _run_processes(params: RunParams, out: Path, progress: ProgressLine,
     )
 
     out = out.resolve()  # children find their parameters, and are found, by this path
+    made_out = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
     param_file = out / "params.yaml"
     write_parameter_file(param_file, params, out, step_timeout)
@@ -319,7 +361,9 @@ def _run_processes(params: RunParams, out: Path, progress: ProgressLine,
                 except subprocess.TimeoutExpired:
                     pass
             reader.join(timeout=2)
-            if not stop and not group.wait(10.0):
+            if not stop and world.poll() == EXIT_USAGE:
+                group.stop()  # the world refused the run: the robots have nothing to wait for
+            elif not stop and not group.wait(10.0):
                 group.stop()
             code = world.poll()
     finally:
@@ -334,6 +378,13 @@ def _run_processes(params: RunParams, out: Path, progress: ProgressLine,
         summary |= {"interrupted": True, "exit_code": stop.exit_code,
                     "end_reason": summary.get("end_reason") or f"interrupted by {stop.name}"}
         return summary
+    if not summary_path.exists() and code == EXIT_USAGE:
+        # Bad input the world found (robots with another policy): one line, nothing kept.
+        lines = (out / "logs" / "world.log").read_text(errors="replace").strip().splitlines()
+        said = [ln.removeprefix("world: ") for ln in lines if ln.startswith("world: ")]
+        _discard(out, made_out)
+        raise UsageError(said[-1] if said else (lines[-1] if lines else "the world refused "
+                                                "the run"))
     if not summary_path.exists():
         if code is not None and code < 0:
             raise RunError(f"the world process died of signal {-code}; what it recorded is in "
@@ -342,6 +393,20 @@ def _run_processes(params: RunParams, out: Path, progress: ProgressLine,
         raise RunError(f"the world exited with code {code} and no summary: "
                          f"{tail[-1] if tail else 'no output'} (logs in {out / 'logs'})")
     return json.loads(summary_path.read_text())
+
+
+def _discard(out: Path, made: bool) -> None:
+    """Remove what a refused run wrote: the directory if we made it, else its contents."""
+    import shutil
+
+    if made:
+        shutil.rmtree(out, ignore_errors=True)
+        return
+    for child in out.iterdir():
+        if child.is_dir() and not child.is_symlink():
+            shutil.rmtree(child, ignore_errors=True)
+        else:
+            child.unlink(missing_ok=True)
 
 
 # ------------------------------------------------------------------ parser
@@ -370,7 +435,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="rs (default: the map's)")
     run.add_argument("--comm-range", dest="comm_range", type=float,
                      help="rc, at least sqrt(3)*rs (default: the map's)")
-    run.add_argument("--policy", choices=["paper"], help="stage-2 policy (default paper)")
+    run.add_argument("--policy", choices=POLICIES,
+                     help=f"stage-2 policy: {', '.join(POLICIES)} (default paper)")
     run.add_argument("--max-steps", dest="max_steps", type=int, help="give up after K steps")
     run.add_argument("--frames", choices=["private", "shared"],
                      help="private frames (default) or a shared debug frame")
@@ -417,7 +483,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="comma-separated robot counts (default 1..12)")
     sw.add_argument("--trials", type=int, default=20, help="seeds per robot count (default 20)")
     sw.add_argument("--first-seed", type=int, default=0, help="seeds are first..first+trials-1")
-    sw.add_argument("--policy", choices=["paper"], default="paper")
+    sw.add_argument("--policy", help=f"comma-separated policies to compare, of "
+                    f"{', '.join(POLICIES)} (default: the params file's, else paper)")
     sw.add_argument("--engine", choices=["direct", "ros"], default="direct",
                     help="direct (default) or ros (each run with in-process ROS nodes)")
     sw.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
@@ -461,13 +528,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     except ValueError:
         raise UsageError(
             f"--robots must be comma-separated integers, got {args.robots!r}") from None
-    ns = argparse.Namespace(params_file=args.params_file, map=args.map, policy=args.policy)
+    policies = parse_policies(args.policy) if args.policy is not None else None
+    ns = argparse.Namespace(params_file=args.params_file, map=args.map,
+                            policy=policies[0] if policies else None)
     base = validate(replace(params_from_args(ns), robots=max(counts, default=1)))
+    policies = policies or [base.policy]
     out = Path(args.out)
     t0 = time.monotonic()
     try:
         rows = sweep(base, counts, args.trials, out, args.engine, args.jobs or default_jobs(),
-                     args.first_seed, args.quiet)
+                     args.first_seed, args.quiet, policies)
     except SweepError as exc:
         raise UsageError(str(exc)) from None
     png = sweep_figure(rows, out / "sweep.png",

@@ -7,6 +7,7 @@ import json
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
+from trigrid_agent import policy as policies
 from trigrid_agent.robot import RobotParams
 
 from .mapfile import MapError, WorldMap, load
@@ -29,6 +30,14 @@ class RunParams:
     isolation_steps: int = 10
     message_loss: float = 0.0
     comm_delay: int = 0
+
+    def __post_init__(self) -> None:
+        # Checked here, not only when robots are built, so that a world node started with an
+        # unknown policy refuses at once instead of waiting for robots that would refuse.
+        try:
+            policies.check(self.policy)
+        except ValueError as exc:
+            raise MapError(str(exc)) from None
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)

@@ -194,30 +194,57 @@ def run_figures(run: BagRun, out: Path) -> list[Path]:
     ]
 
 
-def sweep_figure(rows: list[dict], path: Path, title: str) -> Path:
-    """Fig. 4: search duration vs number of robots: median and interquartile band."""
+def _complete(row: dict) -> bool:
+    return row["complete"] in (True, "True", "true", "1")
+
+
+def sweep_axes(ax: Axes, rows: list[dict], title: str) -> None:
+    """Fig. 4: search duration vs number of robots, one median curve and interquartile band
+    per policy, and the median lower bound (dashed): how far each policy is from the best any
+    team could do."""
+    from .sweep import policies_of
+
     ns = sorted({int(r["robots"]) for r in rows})
-    med, q1, q3, fail = [], [], [], []
-    for n in ns:
-        xs = [int(r["search_steps"]) for r in rows
-              if int(r["robots"]) == n and r["complete"] in (True, "True", "true", "1")]
-        fail.append(sum(1 for r in rows if int(r["robots"]) == n) - len(xs))
-        q = np.percentile(xs, [25, 50, 75]) if xs else [np.nan] * 3
-        q1.append(q[0])
-        med.append(q[1])
-        q3.append(q[2])
-    fig, ax = plt.subplots(figsize=(7, 4.2), constrained_layout=True)
-    ax.fill_between(ns, q1, q3, color="tab:blue", alpha=0.25, label="interquartile range")
-    ax.plot(ns, med, marker="o", color="tab:blue", label="median")
+    fail = 0
+    for j, policy in enumerate(policies_of(rows)):
+        colour = plt.get_cmap("tab10")(j % 10)
+        mine = [r for r in rows if r["policy"] == policy]
+        xs, med, q1, q3 = [], [], [], []
+        for n in ns:
+            sel = [r for r in mine if int(r["robots"]) == n]
+            steps = [int(r["search_steps"]) for r in sel if _complete(r)]
+            fail += len(sel) - len(steps)
+            if steps:
+                q = np.percentile(steps, [25, 50, 75])
+                xs.append(n)
+                q1.append(q[0])
+                med.append(q[1])
+                q3.append(q[2])
+        ax.fill_between(xs, q1, q3, color=colour, alpha=0.2, lw=0)
+        ax.plot(xs, med, marker="o", ms=4, color=colour, label=f"{policy}: median, IQR band")
+    # the bound depends on the starts, not the policy: one value per (robots, seed)
+    bounds: dict[int, dict[int, int]] = {}
+    for r in rows:
+        if r.get("lower_bound") not in (None, ""):
+            bounds.setdefault(int(r["robots"]), {})[int(r["seed"])] = int(r["lower_bound"])
+    lb_ns = [n for n in ns if bounds.get(n)]
+    if lb_ns:
+        ax.plot(lb_ns, [float(np.median(list(bounds[n].values()))) for n in lb_ns], ls="--",
+                color="black", lw=1.2, label="lower bound (median)")
     ax.set_xlabel("number of robots")
     ax.set_ylabel("search duration [stage-2 steps]")
     ax.set_xticks(ns)
     ax.grid(alpha=0.3)
-    ax.legend()
-    if any(fail):
-        ax.text(0.99, 0.95, f"incomplete runs: {sum(fail)}", transform=ax.transAxes,
+    ax.legend(fontsize=8)
+    if fail:
+        ax.text(0.99, 0.70, f"incomplete runs: {fail}", transform=ax.transAxes,
                 ha="right", va="top", color="tab:red")
     ax.set_title(title)
+
+
+def sweep_figure(rows: list[dict], path: Path, title: str) -> Path:
+    fig, ax = plt.subplots(figsize=(7.5, 4.5), constrained_layout=True)
+    sweep_axes(ax, rows, title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

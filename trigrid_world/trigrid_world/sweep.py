@@ -1,7 +1,9 @@
-"""`trigrid sweep`: many runs over robot counts x seeds on one map (the paper's Fig. 4).
+"""`trigrid sweep`: many runs over policies x robot counts x seeds on one map (Fig. 4).
 
-Rows go to sweep.csv as they finish, so an interrupted sweep resumes where it stopped: a rerun
-with the same arguments skips the rows already there. Runs are spread over worker processes.
+Rows go to sweep.csv as they finish, keyed by (policy, robots, seed), so an interrupted sweep
+resumes where it stopped and a rerun with more policies, counts or seeds runs only the new
+rows. Every policy gets the same seeds, so they are compared on the same starts. Runs are
+spread over worker processes.
 """
 
 from __future__ import annotations
@@ -21,7 +23,9 @@ import yaml
 
 from .params import RunParams
 
-COLUMNS = ["robots", "seed", "policy", "vertices", "consensus_steps", "search_steps", "complete"]
+COLUMNS = ["robots", "seed", "policy", "vertices", "consensus_steps", "search_steps", "complete",
+           "lower_bound", "lb_ratio", "radio_bytes_per_robot_step"]
+Key = tuple[str, int, int]  # (policy, robots, seed)
 
 
 class SweepError(ValueError):
@@ -44,8 +48,11 @@ def one_run(params: RunParams, engine: str) -> dict:
                 raise SweepError(f"run failed: {r.stderr.strip().splitlines()[-1:]}")
             s = json.loads((out / "summary.json").read_text())
     return {"robots": params.robots, "seed": params.seed, "policy": params.policy,
-            "vertices": s["vertices"], "consensus_steps": s["consensus_steps"],
-            "search_steps": s["search_steps"], "complete": s["complete"]}
+            **{k: s.get(k) for k in COLUMNS[3:]}}
+
+
+def key(row: dict) -> Key:
+    return (str(row["policy"]), int(row["robots"]), int(row["seed"]))
 
 
 def _bar(done: int, total: int, started: float, skipped: int) -> str:
@@ -59,29 +66,44 @@ def _bar(done: int, total: int, started: float, skipped: int) -> str:
             f"{el:5.0f} s elapsed, eta {eta:5.0f} s")
 
 
+def _read_rows(csv_path: Path) -> list[dict]:
+    """The rows already there; a CSV with other columns (an older trigrid's) is refused."""
+    if not csv_path.exists() or csv_path.stat().st_size == 0:
+        return []
+    with csv_path.open(newline="") as fh:
+        reader = csv.DictReader(fh)
+        if reader.fieldnames != COLUMNS:
+            raise SweepError(f"{csv_path} has the columns {','.join(reader.fieldnames or [])}, "
+                             f"not {','.join(COLUMNS)} (an older trigrid wrote it): choose "
+                             "another --out, or remove that directory to run it again")
+        return list(reader)
+
+
 def sweep(base: RunParams, robot_counts: list[int], trials: int, out: Path, engine: str,
-          jobs: int, first_seed: int = 0, quiet: bool = False) -> list[dict]:
+          jobs: int, first_seed: int = 0, quiet: bool = False,
+          policies: list[str] | None = None) -> list[dict]:
+    """Run every (policy, robots, seed) not yet in out/sweep.csv; return the asked-for rows."""
+    policies = policies or [base.policy]
     if not robot_counts or min(robot_counts) < 1:
         raise SweepError("--robots needs a list of positive counts, e.g. 1,2,3,4")
     if trials < 1:
         raise SweepError("--trials must be at least 1")
-    out.mkdir(parents=True, exist_ok=True)
-    meta = {"map": base.map, "policy": base.policy, "engine": engine,
-            "params": json.loads(replace(base, robots=0, seed=0).to_json())}
+    csv_path = out / "sweep.csv"
+    rows = _read_rows(csv_path)
+    # the policy is part of each row's key, not of the sweep: policies can be added later
+    meta = {"map": base.map, "engine": engine,
+            "params": json.loads(replace(base, robots=0, seed=0, policy="paper").to_json())}
     meta_path = out / "sweep.json"
     if meta_path.exists() and json.loads(meta_path.read_text()) != meta:
         raise SweepError(f"{out} holds a sweep with other parameters (see {meta_path}): "
                          "choose another --out")
+    out.mkdir(parents=True, exist_ok=True)
     meta_path.write_text(json.dumps(meta, indent=2))
-    csv_path = out / "sweep.csv"
-    rows: list[dict] = []
-    if csv_path.exists():
-        with csv_path.open() as fh:
-            rows = list(csv.DictReader(fh))
-    done = {(int(r["robots"]), int(r["seed"])) for r in rows}
-    tasks = [(n, s) for n in robot_counts for s in range(first_seed, first_seed + trials)]
+    done = {key(r) for r in rows}
+    seeds = range(first_seed, first_seed + trials)
+    tasks = [(p, n, s) for n in robot_counts for p in policies for s in seeds]
     todo = [t for t in tasks if t not in done]
-    new_file = not csv_path.exists()
+    new_file = not csv_path.exists() or csv_path.stat().st_size == 0
     started = time.monotonic()
     total, skipped = len(tasks), len(tasks) - len(todo)
     finished = skipped
@@ -96,14 +118,15 @@ def sweep(base: RunParams, robot_counts: list[int], trials: int, out: Path, engi
             queue = list(todo)
             while queue or pending:
                 while queue and len(pending) < 2 * max(1, jobs):
-                    n, s = queue.pop(0)
-                    pending.add(pool.submit(one_run, replace(base, robots=n, seed=s), engine))
+                    p, n, s = queue.pop(0)
+                    pending.add(pool.submit(one_run, replace(base, policy=p, robots=n, seed=s),
+                                            engine))
                 fin, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for f in fin:
                     row = f.result()
                     writer.writerow(row)
                     fh.flush()
-                    rows.append({k: str(v) for k, v in row.items()})
+                    rows.append({k: "" if v is None else str(v) for k, v in row.items()})
                     finished += 1
                 now = time.monotonic()
                 if not quiet and (tty or now - shown > 5.0 or finished == total):
@@ -113,19 +136,42 @@ def sweep(base: RunParams, robot_counts: list[int], trials: int, out: Path, engi
                     sys.stderr.flush()
     if not quiet and tty:
         sys.stderr.write("\n")
-    wanted = {(n, s) for n, s in tasks}
-    return [r for r in rows if (int(r["robots"]), int(r["seed"])) in wanted]
+    wanted = set(tasks)
+    return [r for r in rows if key(r) in wanted]
+
+
+def completed(row: dict) -> bool:
+    return row["complete"] in ("True", "true", True)
+
+
+def policies_of(rows: list[dict]) -> list[str]:
+    """The policies in the rows, in registry order (unknown names last)."""
+    from trigrid_agent.policy import POLICIES
+
+    names = {str(r["policy"]) for r in rows}
+    return [p for p in POLICIES if p in names] + sorted(names - set(POLICIES))
 
 
 def table(rows: list[dict]) -> str:
+    """Per policy and robot count: runs, completed, search-step quartiles, median lb_ratio."""
     import numpy as np
 
-    lines = ["robots  runs  complete  median  q25     q75     (search steps)"]
-    for n in sorted({int(r["robots"]) for r in rows}):
-        sel = [r for r in rows if int(r["robots"]) == n]
-        ok = [int(r["search_steps"]) for r in sel if r["complete"] in ("True", "true", True)]
-        q = np.percentile(ok, [50, 25, 75]) if ok else [float("nan")] * 3
-        lines.append(f"{n:6d}  {len(sel):4d}  {len(ok):8d}  {q[0]:6.0f}  {q[1]:6.0f}  {q[2]:6.0f}")
+    lines: list[str] = []
+    for policy in policies_of(rows):
+        if lines:
+            lines.append("")
+        lines += [f"policy {policy}: search steps (median, quartiles) and median lb_ratio",
+                  "robots  runs  complete  median     q25     q75  lb_ratio"]
+        mine = [r for r in rows if r["policy"] == policy]
+        for n in sorted({int(r["robots"]) for r in mine}):
+            sel = [r for r in mine if int(r["robots"]) == n]
+            ok = [r for r in sel if completed(r)]
+            steps = [int(r["search_steps"]) for r in ok]
+            q = np.percentile(steps, [50, 25, 75]) if steps else [float("nan")] * 3
+            ratios = [float(r["lb_ratio"]) for r in ok if r.get("lb_ratio") not in (None, "")]
+            lb = float(np.median(ratios)) if ratios else float("nan")
+            lines.append(f"{n:6d}  {len(sel):4d}  {len(ok):8d}  {q[0]:6.0f}  {q[1]:6.0f}  "
+                         f"{q[2]:6.0f}  {lb:8.2f}")
     return "\n".join(lines)
 
 

@@ -9,6 +9,7 @@ raw, records, then deserializes; it serializes once, records, then publishes the
 from __future__ import annotations
 
 import json
+import shutil
 import sys
 import time
 from collections.abc import Callable
@@ -66,8 +67,11 @@ class WorldNode(Node):
         self.world = World(wmap, self.params.world_config())
         self.finished = False
         self.error: str | None = None
+        self.refused = False  # the run was refused as bad input: nothing of it is kept
         self.summary: dict | None = None
 
+        # what this node may remove again if it refuses the run
+        self._made_out_dir = not self.out_dir.exists()
         self.out_dir.mkdir(parents=True, exist_ok=True)
         self.bag = BagRecorder(self.out_dir / "bag")
         self._pubs: dict[str, object] = {}
@@ -77,6 +81,7 @@ class WorldNode(Node):
         self._step_started = 0.0
         self._running = False
         self._rejoining: set[int] = set()
+        self._wrong_policy: set[int] = set()
 
         incoming = {}
         for i in self.world.robot_ids:
@@ -104,6 +109,9 @@ class WorldNode(Node):
             self.bag.write(name, data)
             msg = deserialize_message(data, mtype)
             if kind == "state" and msg.stage == tm.RobotState.READY:
+                if msg.policy != self.params.policy:
+                    self._wrong_policy_ready(i, msg.policy)
+                    return
                 self._ready.add(i)
                 if self._running and i in self.world.lost_at:
                     self._rejoining.add(i)  # restarted with the same id: back next step
@@ -114,6 +122,22 @@ class WorldNode(Node):
             self._maybe_advance()
 
         return callback
+
+    def _wrong_policy_ready(self, i: int, got: str) -> None:
+        """A robot announced another policy than the run's: a team must run one policy.
+
+        Before the clock starts the whole run is refused as bad input; a robot restarted with
+        another policy during the run is kept out (it stays lost) and the run goes on.
+        """
+        why = (f"robot {i} runs policy {got or '(none)'!r} but the run's policy is "
+               f"{self.params.policy!r}: start every robot of a run with the run's policy")
+        if not self._running:
+            self._refuse(why)
+        elif i not in self._wrong_policy:
+            self._wrong_policy.add(i)
+            self.get_logger().error(why + "; it may not rejoin")
+            self.world.events.setdefault(self.world.k + 1, []).append(
+                f"robot {i} refused: policy {got!r}, not {self.params.policy!r}")
 
     # ------------------------------------------------------------ the clock
     def _tick(self) -> None:
@@ -227,6 +251,16 @@ class WorldNode(Node):
         self.bag.close()
         self.finished = True
 
+    def _refuse(self, why: str) -> None:
+        """Fail as bad input (exit 2): remove the bag, and the output directory if we made it."""
+        if self.finished:
+            return
+        self._fail(why)
+        self.refused = True
+        shutil.rmtree(self.out_dir / "bag", ignore_errors=True)
+        if self._made_out_dir and not any(self.out_dir.iterdir()):
+            self.out_dir.rmdir()
+
     def close(self) -> None:
         """Finalize the bag if the run ends early (a signal, an error)."""
         if not self.bag.closed:
@@ -251,7 +285,7 @@ def main(argv: list[str] | None = None) -> int:
             return stop.exit_code
         if node.error:
             print(f"world: {node.error}", file=sys.stderr)
-            return 1
+            return 2 if node.refused else 1
         return 0 if node.summary and node.summary["complete"] else 1
     except (MapError, FileExistsError) as exc:
         print(f"world: {exc}", file=sys.stderr)
