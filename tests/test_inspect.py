@@ -3,11 +3,17 @@
 import json
 import subprocess
 
+import matplotlib
 import pytest
 
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
 from conftest import TRIGRID
+from trigrid_agent.policy import POLICIES
 from trigrid_world.bagfile import BagError, read
-from trigrid_world.inspect import inspect, report
+from trigrid_world.inspect import bound, inspect, report
+from trigrid_world.plots import coverage_compare_axes
 
 
 @pytest.fixture(scope="module")
@@ -34,6 +40,38 @@ def test_inspect_agrees_with_the_summary(direct_run):
     assert not rep["truncated"]
 
 
+def test_inspect_recomputes_the_lower_bound_and_the_radio_budget(direct_run):
+    summary = json.loads((direct_run / "summary.json").read_text())
+    run = read(direct_run / "bag")
+    run.summary = None  # nothing may come from the run's own account of itself
+    rep = report(run)
+    for key in ("lower_bound", "farthest_vertex", "lb_ratio", "radio_bytes_per_robot_step"):
+        assert rep[key] == summary[key], key
+    assert rep["lower_bound"] > 0 and rep["lb_ratio"] > 1
+    assert rep["radio_bytes"]["outbox"] == summary["radio_bytes"]
+    assert rep["radio_bytes"]["map_share"] == summary["radio_map_share"]
+    assert 0 < rep["radio_bytes"]["map_share"] < 1
+    text = inspect(direct_run / "bag")
+    assert f"lower bound: {summary['lower_bound']} steps" in text
+    assert f"search / bound = {summary['lb_ratio']:.2f}" in text
+    assert f"{summary['radio_bytes_per_robot_step']:.1f} bytes per robot per step" in text
+
+
+def test_the_bound_is_the_worlds_bound_on_several_runs(tmp_path):
+    from trigrid_world.cli import main
+
+    for i, (map_name, n, seed) in enumerate([("paper_like", 5, 3), ("office", 2, 1),
+                                             ("corridors", 9, 0)]):
+        out = tmp_path / str(i)
+        assert main(["run", "--engine", "direct", "--map", map_name, "--robots", str(n),
+                     "--seed", str(seed), "--out", str(out), "--quiet", "--no-plot",
+                     "--max-steps", "300"]) in (0, 1)
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["lower_bound"] is not None
+        got = bound(read(out / "bag"))
+        assert got == {k: summary[k] for k in ("lower_bound", "farthest_vertex")}, map_name
+
+
 def test_inspect_cli_text_json_and_pictures(direct_run, tmp_path):
     r = subprocess.run([str(TRIGRID), "inspect", str(direct_run / "bag"), "--json",
                         "--plot", str(tmp_path / "pics")], capture_output=True, text=True,
@@ -44,8 +82,57 @@ def test_inspect_cli_text_json_and_pictures(direct_run, tmp_path):
     for name in ("fig2_positions.png", "fig3_trajectories.png", "coverage.png",
                  "consensus.png"):
         assert (tmp_path / "pics" / name).stat().st_size > 10_000, name
+    assert sorted(p.name for p in (tmp_path / "pics").iterdir()) == [
+        "consensus.png", "coverage.png", "fig2_positions.png", "fig3_trajectories.png"]
     text = inspect(direct_run / "bag" / "trigrid_0.mcap")
     assert "stage 1: one grid after" in text and "/robot_1/radio/outbox" in text
+
+
+@pytest.fixture(scope="module")
+def policy_runs(tmp_path_factory):
+    """The same start (corridors, 4 robots, seed 7) searched with every policy."""
+    base = tmp_path_factory.mktemp("policies")
+    outs = []
+    for p in POLICIES:
+        out = base / p
+        r = subprocess.run([str(TRIGRID), "run", "--engine", "direct", "--map", "corridors",
+                            "--robots", "4", "--seed", "7", "--policy", p, "--out", str(out),
+                            "--quiet", "--no-plot"], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        outs.append(out)
+    return outs
+
+
+def test_inspect_several_bags_compares_them(policy_runs, tmp_path):
+    bags = [str(o / "bag") for o in policy_runs]
+    r = subprocess.run([str(TRIGRID), "inspect", *bags, "--plot", str(tmp_path / "pics")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert [p.name for p in (tmp_path / "pics").iterdir()] == ["coverage_compare.png"]
+    assert (tmp_path / "pics" / "coverage_compare.png").stat().st_size > 10_000
+    table = r.stdout[r.stdout.index("policy     robots"):].splitlines()
+    for line, out, p in zip(table[1:], policy_runs, POLICIES, strict=False):
+        summary = json.loads((out / "summary.json").read_text())
+        assert line.split()[:6] == [p, "4", "7", str(summary["search_steps"]),
+                                    str(summary["lower_bound"]), f"{summary['lb_ratio']:.2f}"]
+    r = subprocess.run([str(TRIGRID), "inspect", *bags, "--json"], capture_output=True,
+                       text=True, timeout=300)
+    data = json.loads(r.stdout)
+    assert [x["policy"] for x in data["runs"]] == list(POLICIES)
+
+
+def test_coverage_compare_has_one_line_per_bag_from_stage_2_step_0(policy_runs):
+    runs = [read(o / "bag") for o in policy_runs]
+    fig, ax = plt.subplots()
+    coverage_compare_axes(ax, runs)
+    lines = ax.get_lines()
+    assert [ln.get_label() for ln in lines] == [f"{p}, 4 robots" for p in POLICIES]
+    for ln, out in zip(lines, policy_runs, strict=True):
+        summary = json.loads((out / "summary.json").read_text())
+        x, y = list(ln.get_xdata()), list(ln.get_ydata())
+        assert x[0] == 0 and x[-1] == summary["search_steps"] and y[-1] == 100.0
+        assert y[-2] < 100.0
+    plt.close(fig)
 
 
 def test_a_truncated_bag_is_still_read(direct_run, tmp_path):

@@ -18,6 +18,8 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from conftest import TRIGRID
 from trigrid_agent.agent_node import AgentNode
 from trigrid_world import engine
+from trigrid_world.bagfile import read
+from trigrid_world.inspect import report
 from trigrid_world.launcher import agent_parameters
 from trigrid_world.params import RunParams
 from trigrid_world.random_maps import random_map
@@ -52,8 +54,15 @@ def direct_positions(params: RunParams):
 def check_against_direct(out: Path, params: RunParams, summary: dict) -> None:
     world, positions = direct_positions(params)
     want = world.summary()
-    for key in ("vertices", "consensus_steps", "search_steps", "complete", "path_lengths"):
+    for key in ("vertices", "consensus_steps", "search_steps", "complete", "path_lengths",
+                "lower_bound", "lb_ratio", "radio_bytes", "radio_bytes_per_robot_step",
+                "radio_map_share"):
         assert summary[key] == want[key], key
+    rep = report(read(out / "bag"))  # the bytes the world really received, from the bag
+    assert rep["radio_bytes_per_robot_step"] == summary["radio_bytes_per_robot_step"]
+    assert rep["radio_bytes"]["outbox"] == summary["radio_bytes"]
+    assert rep["radio_bytes"]["map_share"] == summary["radio_map_share"]
+    assert rep["lower_bound"] == summary["lower_bound"]
     counts, states = read_bag(out / "bag")
     for i in world.robot_ids:
         for topic in ("observation", "radio/inbox", "radio/outbox", "move", "state"):

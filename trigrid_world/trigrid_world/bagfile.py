@@ -18,7 +18,11 @@ from mcap.records import Channel, Footer, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
-from trigrid_agent import topics
+from trigrid_agent import topics, wire_size
+from trigrid_agent.grid import Grid
+from trigrid_agent.grid import Point as XY
+
+from .mapfile import WorldMap, parse
 
 
 class BagError(ValueError):
@@ -51,6 +55,7 @@ class BagRun:
     steps: list[Step] = field(default_factory=list)
     counts: dict[str, int] = field(default_factory=dict)
     sizes: dict[str, int] = field(default_factory=dict)
+    map_bytes: dict[str, int] = field(default_factory=dict)  # outboxes: map fragments' share
     summary: dict | None = None
     truncated: bool = False
 
@@ -66,6 +71,24 @@ class BagRun:
 
     def initial_positions(self) -> np.ndarray:
         return self.steps[0].positions
+
+    def world_map(self) -> WorldMap:
+        """The map as the run used it: the recorded YAML with the recorded ranges."""
+        return parse(self.info["map_yaml"], self.info["map"]).with_params(
+            self.info["side"], self.info["sensing_range"], self.info["comm_range"])
+
+    def consensus_team(self, wmap: WorldMap) -> tuple[Grid, list[XY]] | None:
+        """The common grid (world frame) and the live robots' positions at the consensus
+        step, as the world took them to build T^; None if stage 1 never ended."""
+        k = self.consensus_step
+        s = next((s for s in self.steps if s.step == k), None)
+        if s is None:
+            return None
+        i = next(j for j, lost in enumerate(s.lost) if not lost)  # the lowest live id
+        ref = Grid(s.grid_theta[i], float(s.grid_q[i, 0]), float(s.grid_q[i, 1]), wmap.side)
+        live = [(float(p[0]), float(p[1]))
+                for p, lost in zip(s.positions, s.lost, strict=True) if not lost]
+        return ref, live
 
 
 def mcap_path(path: Path) -> Path:
@@ -165,6 +188,12 @@ def read(path: str | Path) -> BagRun:
                 t = channel.topic
                 run.counts[t] = run.counts.get(t, 0) + 1
                 run.sizes[t] = run.sizes.get(t, 0) + len(message.data)
+                if t.endswith("/radio/outbox"):
+                    try:
+                        extra = wire_size.raw_map_bytes(message.data)
+                    except (ValueError, struct.error):
+                        extra = 0  # not the RadioBatch layout: count its bytes, not its map
+                    run.map_bytes[t] = run.map_bytes.get(t, 0) + extra
                 if t not in wanted or schema is None:
                     continue
                 if schema.id not in cache:

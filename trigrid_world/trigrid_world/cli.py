@@ -461,12 +461,14 @@ def build_parser() -> argparse.ArgumentParser:
                      help="do not draw trajectories.png beside the bag")
     run.set_defaults(func=cmd_run)
 
-    ins = sub.add_parser("inspect", help="summarize a recorded run from its bag",
-                         description="Read a run's bag (its directory or .mcap) and report it.")
-    ins.add_argument("bag", help="a run's bag directory, or its .mcap file")
+    ins = sub.add_parser("inspect", help="summarize recorded runs from their bags",
+                         description="Read runs' bags (directories or .mcap files) and report "
+                         "them; several bags are also compared side by side.")
+    ins.add_argument("bag", nargs="+", help="a run's bag directory, or its .mcap file")
     ins.add_argument("--json", action="store_true", help="machine-readable output")
     ins.add_argument("--plot", metavar="DIR",
-                     help="also draw Fig. 2, Fig. 3, coverage and consensus pictures in DIR")
+                     help="one bag: draw Fig. 2, Fig. 3, coverage and consensus pictures in DIR; "
+                     "several: coverage_compare.png, coverage vs stage-2 step of each")
     ins.set_defaults(func=cmd_inspect)
 
     rec = sub.add_parser("recover", help="rebuild a complete bag from a truncated one",
@@ -497,10 +499,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def cmd_inspect(args: argparse.Namespace) -> int:
     from .bagfile import BagError
-    from .inspect import inspect
+    from .inspect import inspect_many
 
     try:
-        print(inspect(args.bag, as_json=args.json, plot_dir=args.plot))
+        print(inspect_many(args.bag, as_json=args.json, plot_dir=args.plot))
     except BagError as exc:
         raise UsageError(str(exc)) from None
     return 0

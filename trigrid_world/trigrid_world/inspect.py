@@ -1,4 +1,8 @@
-"""`trigrid inspect BAG`: what a recorded run did, read from the bag alone."""
+"""`trigrid inspect BAG [BAG ...]`: what recorded runs did, read from their bags alone.
+
+Everything here is recomputed from the recording (the lower bound too, from the recorded map
+and the world states), so it checks the run's own summary rather than repeating it.
+"""
 
 from __future__ import annotations
 
@@ -6,8 +10,38 @@ import json
 from pathlib import Path
 
 from .bagfile import BagRun, read
+from .world import lb_ratio, lower_bound, vertex_distances
 
 COVERAGE_MARKS = (0.25, 0.5, 0.75, 0.9, 1.0)
+
+
+def bound(run: BagRun) -> dict:
+    """lower_bound and farthest_vertex (e) from the bag: T^ rebuilt on the common grid from
+    the live robots' positions at the consensus step, as the world built it."""
+    wmap = run.world_map()
+    team = run.consensus_team(wmap)
+    if team is None:
+        return {"lower_bound": None, "farthest_vertex": None}
+    ref, live = team
+    dist = vertex_distances(wmap, ref, live)
+    far = max(dist.values(), default=0)
+    return {"lower_bound": lower_bound(len(dist), len(live), far), "farthest_vertex": far}
+
+
+def radio(run: BagRun) -> dict:
+    """Bytes on the robots' radio topics; per robot step is outbox bytes per outbox message."""
+    out = {"outbox": 0, "inbox": 0, "outbox_messages": 0, "map_bytes": 0}
+    for topic, size in run.sizes.items():
+        if topic.endswith("/radio/outbox"):
+            out["outbox"] += size
+            out["outbox_messages"] += run.counts.get(topic, 0)
+            out["map_bytes"] += run.map_bytes.get(topic, 0)
+        elif topic.endswith("/radio/inbox"):
+            out["inbox"] += size
+    n = out["outbox_messages"]
+    out["per_robot_step"] = round(out["outbox"] / n, 3) if n else 0.0
+    out["map_share"] = round(out["map_bytes"] / out["outbox"], 4) if out["outbox"] else 0.0
+    return out
 
 
 def report(run: BagRun) -> dict:
@@ -17,12 +51,9 @@ def report(run: BagRun) -> dict:
     for m in COVERAGE_MARKS:
         hit = next((s.step for s in run.steps if s.vertices and s.visited >= m * s.vertices), None)
         marks[f"{int(m * 100)}%"] = hit
-    radio = {"outbox": 0, "inbox": 0}
-    for topic, size in run.sizes.items():
-        if topic.endswith("/radio/outbox"):
-            radio["outbox"] += size
-        elif topic.endswith("/radio/inbox"):
-            radio["inbox"] += size
+    rb = radio(run)
+    lb = bound(run)
+    search = (kc - k1) if (kc is not None and k1 is not None) else None
     events = [(s.step, e) for s in run.steps for e in s.events]
     robots = []
     for idx, rid in enumerate(run.robot_ids):
@@ -45,7 +76,10 @@ def report(run: BagRun) -> dict:
         "frames": run.info["frames"],
         "steps": last.step if last else 0,
         "consensus_steps": k1,
-        "search_steps": (kc - k1) if (kc is not None and k1 is not None) else None,
+        "search_steps": search,
+        "lower_bound": lb["lower_bound"],
+        "farthest_vertex": lb["farthest_vertex"],
+        "lb_ratio": lb_ratio(search, lb["lower_bound"]),
         "complete": kc is not None,
         "vertices": last.vertices if last else 0,
         "visited": last.visited if last else 0,
@@ -53,7 +87,8 @@ def report(run: BagRun) -> dict:
         "robot_stats": robots,
         "events": [{"step": k, "event": e} for k, e in events],
         "messages": dict(sorted(run.counts.items())),
-        "radio_bytes": radio,
+        "radio_bytes": rb,
+        "radio_bytes_per_robot_step": rb["per_robot_step"],
         "interrupted": bool(run.summary and run.summary.get("interrupted")),
     }
 
@@ -76,6 +111,10 @@ def render(r: dict) -> str:
     else:
         lines.append(f"stage 2: incomplete: {r['visited']}/{r['vertices']} vertices of T^ "
                      f"visited after {r['steps']} steps")
+    if r["lower_bound"] is not None:
+        ratio = f"; search / bound = {r['lb_ratio']:.2f}" if r["lb_ratio"] is not None else ""
+        lines.append(f"lower bound: {r['lower_bound']} steps (max of ceil((|T^| - n) / n) and "
+                     f"the farthest vertex, {r['farthest_vertex']} steps away){ratio}")
     marks = ", ".join(f"{m} at k={k}" for m, k in r["coverage_reached_at"].items() if k)
     lines.append(f"coverage: {marks or 'none'}")
     lines.append("robot  path [m]  first visits  lost")
@@ -89,8 +128,44 @@ def render(r: dict) -> str:
     for t, n in r["messages"].items():
         lines.append(f"  {t:<{width}}  {n:7d}")
     rb = r["radio_bytes"]
-    lines.append(f"radio: {rb['outbox']} bytes sent, {rb['inbox']} bytes delivered")
+    lines.append(f"radio: {rb['outbox']} bytes sent, {rb['inbox']} bytes delivered; "
+                 f"{rb['per_robot_step']:.1f} bytes per robot per step, "
+                 f"{100 * rb['map_share']:.1f}% of them map fragments")
     return "\n".join(lines)
+
+
+def compare(reports: list[dict]) -> str:
+    """One line per bag, side by side: the figures that tell policies apart."""
+    lines = ["policy     robots  seed  search  bound  lb_ratio  bytes/robot/step  bag"]
+    for r in reports:
+        search = r["search_steps"] if r["search_steps"] is not None else "-"
+        bound = r["lower_bound"] if r["lower_bound"] is not None else "-"
+        ratio = f"{r['lb_ratio']:.2f}" if r["lb_ratio"] is not None else "-"
+        lines.append(f"{r['policy']:<9s}  {r['robots']:6d}  {r['seed']:4d}  {search!s:>6}  "
+                     f"{bound!s:>5}  {ratio:>8}  {r['radio_bytes_per_robot_step']:16.1f}  "
+                     f"{r['bag']}")
+    return "\n".join(lines)
+
+
+def inspect_many(paths: list[str | Path], as_json: bool = False,
+                 plot_dir: str | None = None) -> str:
+    """Several bags: each one's report, a comparison, and coverage_compare.png in plot_dir."""
+    if len(paths) == 1:
+        return inspect(paths[0], as_json, plot_dir)
+    runs = [read(p) for p in paths]
+    reports = [report(run) for run in runs]
+    pictures = []
+    if plot_dir:
+        from .plots import coverage_compare_figure
+
+        Path(plot_dir).mkdir(parents=True, exist_ok=True)
+        pictures = [str(coverage_compare_figure(runs, Path(plot_dir) / "coverage_compare.png"))]
+    if as_json:
+        return json.dumps({"runs": reports, "pictures": pictures}, indent=2)
+    text = "\n\n".join(render(r) for r in reports) + "\n\n" + compare(reports)
+    if pictures:
+        text += "\npictures: " + ", ".join(pictures)
+    return text
 
 
 def inspect(path: str | Path, as_json: bool = False, plot_dir: str | None = None) -> str:

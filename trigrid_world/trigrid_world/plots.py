@@ -15,7 +15,7 @@ from matplotlib.axes import Axes
 from trigrid_agent.grid import Grid, neighbours
 
 from .bagfile import BagRun
-from .mapfile import WorldMap, parse
+from .mapfile import WorldMap
 from .world import vertex_set
 
 COLOURS = plt.get_cmap("tab20").colors
@@ -26,18 +26,14 @@ def _colour(i: int) -> tuple:
 
 
 def _map(run: BagRun) -> WorldMap:
-    return parse(run.info["map_yaml"], run.info["map"]).with_params(
-        run.info["side"], run.info["sensing_range"], run.info["comm_range"])
+    return run.world_map()
 
 
 def _common_grid(run: BagRun, wmap: WorldMap) -> tuple[Grid, set] | None:
-    k = run.consensus_step
-    if k is None:
+    team = run.consensus_team(wmap)
+    if team is None:
         return None
-    s = run.steps[k - 1]
-    i = next(j for j, lost in enumerate(s.lost) if not lost)
-    ref = Grid(s.grid_theta[i], float(s.grid_q[i, 0]), float(s.grid_q[i, 1]), wmap.side)
-    live = [tuple(p) for p, lost in zip(s.positions, s.lost, strict=True) if not lost]
+    ref, live = team
     return ref, vertex_set(wmap, ref, live)
 
 
@@ -157,6 +153,45 @@ def coverage_figure(run: BagRun, path: Path) -> Path:
     ax.set_ylim(0, 102)
     ax.grid(alpha=0.3)
     ax.set_title(f"Coverage — {_title(run)}")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _label(run: BagRun, runs: list[BagRun]) -> str:
+    """Policy and team size, and whatever else differs between the runs compared."""
+    text = f"{run.info['policy']}, {len(run.robot_ids)} robots"
+    for key, fmt in (("seed", "seed {}"), ("map", "{}")):
+        if len({r.info[key] for r in runs}) > 1:
+            text += ", " + fmt.format(run.info[key])
+    if run.complete_step is None:
+        text += " (incomplete)"
+    return text
+
+
+def coverage_compare_axes(ax: Axes, runs: list[BagRun]) -> None:
+    """Coverage against stage-2 steps, one line per run: a slow policy's long tail shows as a
+    line that creeps towards 100 % long after the others got there."""
+    for j, run in enumerate(runs):
+        k1 = run.consensus_step
+        if k1 is None:
+            continue
+        part = [s for s in run.steps if s.step >= k1]
+        ax.plot([s.step - k1 for s in part], [100 * s.coverage for s in part], lw=1.3,
+                color=plt.get_cmap("tab10")(j % 10), label=_label(run, runs))
+    ax.set_xlabel("stage-2 step (k minus the consensus step)")
+    ax.set_ylabel("vertices of T^ visited [%]")
+    ax.set_ylim(0, 102)
+    ax.set_xlim(left=0)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    maps = sorted({r.info["map"] for r in runs})
+    ax.set_title(f"Coverage over time — {', '.join(maps)}")
+
+
+def coverage_compare_figure(runs: list[BagRun], path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+    coverage_compare_axes(ax, runs)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
