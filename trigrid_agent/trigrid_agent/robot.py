@@ -93,7 +93,7 @@ class Robot:
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng([self.seed, self.robot_id])
-        self.policy = policy.make(self.params.policy, self.rng)
+        self.policy = policy.make(self.params.policy, self.rng, self.robot_id)
         self.agreement = consensus.Agreement(
             self.params.consensus_tolerance,
             self.params.agree_steps,
@@ -193,10 +193,10 @@ class Robot:
                     candidates.append(label)
                 else:
                     unreachable.append(label)
-        others = tuple(
-            (pos[0] + n.range * math.cos(n.bearing), pos[1] + n.range * math.sin(n.bearing))
+        others = {
+            n.id: (pos[0] + n.range * math.cos(n.bearing), pos[1] + n.range * math.sin(n.bearing))
             for n in obs.neighbours if n.bearing_valid
-        )
+        }
         view = policy.View(here, tuple(candidates), self.robot_map, grid, tuple(unreachable),
                            others, self._claims(decoded), obs.step)
         nxt = self.policy.choose(view)

@@ -57,7 +57,8 @@ def random_map(rng: np.random.Generator, name: str = "random") -> WorldMap:
 
 
 def random_run(rng: np.random.Generator, max_robots: int, seed: int | None = None,
-               max_steps: int = 50_000, name: str = "random") -> tuple[World, dict[int, Robot]]:
+               max_steps: int = 50_000, name: str = "random",
+               policy: str = "paper") -> tuple[World, dict[int, Robot]]:
     """A random map, a team of 1..max_robots and a seed, ready to step.
 
     Draws again until the team fits on the map.
@@ -70,6 +71,6 @@ def random_run(rng: np.random.Generator, max_robots: int, seed: int | None = Non
             world = World(wmap, WorldConfig(robots=n, seed=s, max_steps=max_steps))
         except MapError:
             continue
-        robots = {i: Robot(i, RobotParams(side=wmap.side, team_size=n), s)
+        robots = {i: Robot(i, RobotParams(side=wmap.side, team_size=n, policy=policy), s)
                   for i in world.robot_ids}
         return world, robots

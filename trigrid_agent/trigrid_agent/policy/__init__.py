@@ -10,9 +10,10 @@ import numpy as np
 from .base import Policy, View
 from .nearest import Nearest
 from .paper import Paper
+from .split import Split
 from .spread import Spread
 
-REGISTRY: dict[str, type[Policy]] = {p.name: p for p in (Paper, Nearest, Spread)}
+REGISTRY: dict[str, type[Policy]] = {p.name: p for p in (Paper, Nearest, Spread, Split)}
 POLICIES: tuple[str, ...] = tuple(REGISTRY)
 
 
@@ -23,8 +24,9 @@ def check(name: str) -> str:
     return name
 
 
-def make(name: str, rng: np.random.Generator) -> Policy:
-    return REGISTRY[check(name)](rng)
+def make(name: str, rng: np.random.Generator, me: int = 0) -> Policy:
+    """Robot `me`'s policy, drawing from the robot's own generator."""
+    return REGISTRY[check(name)](rng, me)
 
 
 __all__ = ["POLICIES", "Policy", "View", "check", "make"]

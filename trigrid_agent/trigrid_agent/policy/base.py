@@ -23,7 +23,7 @@ class View:
     robot_map: RobotMap
     grid: Grid                           # the robot's own grid (own frame)
     unreachable: tuple[Label, ...] = ()  # free neighbours whose edge leaves W
-    others: tuple[Point, ...] = ()       # perceived robots within rc, own frame
+    others: dict[int, Point] = field(default_factory=dict)  # robots within rc, own frame
     claims: dict[int, Label] = field(default_factory=dict)  # peers' targets, our labels
     step: int = 0
 
@@ -33,8 +33,9 @@ class Policy:
 
     name = ""
 
-    def __init__(self, rng: np.random.Generator) -> None:
+    def __init__(self, rng: np.random.Generator, me: int = 0) -> None:
         self.rng = rng
+        self.me = me  # the robot's own id: ties between robots go to the lower id
 
     def choose(self, view: View) -> Label | None:
         raise NotImplementedError

@@ -93,3 +93,34 @@ def nearest_open(
         if found:
             return path_to(parent, start, found[0])
     return None
+
+
+def owners(
+    robot_map: RobotMap,
+    sources: list[tuple[int, Label]],
+    blocked: Collection[Edge] = (),
+    unknown: bool = False,
+) -> tuple[dict[Label, int], dict[Label, int]]:
+    """Breadth-first search from several robots at once: (distance, nearest source's id).
+
+    Equal distances go to the lower id, so every robot that holds the same map and hears the
+    same peers splits the map the same way.
+    """
+    passable = (_passable_boxed if unknown else _passable_known)(robot_map)
+    dist: dict[Label, int] = {}
+    owner: dict[Label, int] = {}
+    queue: deque[Label] = deque()
+    for sid, lb in sorted(sources):
+        if lb not in dist:
+            dist[lb], owner[lb] = 0, sid
+            queue.append(lb)
+    while queue:
+        u = queue.popleft()
+        du = dist[u] + 1
+        for da, db in NEIGHBOUR_OFFSETS:
+            w = (u[0] + da, u[1] + db)
+            if w in dist or not passable(w) or (u, w) in blocked:
+                continue
+            dist[w], owner[w] = du, owner[u]
+            queue.append(w)
+    return dist, owner

@@ -18,7 +18,7 @@ class Spread(Nearest):
         if not view.others:
             return super().pick_unvisited(view, unvisited)
         pts = [view.grid.vertex(c) for c in unvisited]
-        clearance = [min(math.hypot(p[0] - o[0], p[1] - o[1]) for o in view.others)
+        clearance = [min(math.hypot(p[0] - o[0], p[1] - o[1]) for o in view.others.values())
                      for p in pts]
         best = max(clearance)
         tied = [c for c, d in zip(unvisited, clearance, strict=True)

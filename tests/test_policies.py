@@ -1,0 +1,222 @@
+"""The stage-2 policies on hand-built maps: exact choices, the stop rule, completion, and the
+paper policy pinned to the runs it gave before the other policies existed."""
+
+from collections import deque
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from trigrid_agent import policy
+from trigrid_agent.grid import Grid, neighbours
+from trigrid_agent.messages import BLOCKED, OPEN, VISITED
+from trigrid_agent.policy import paths
+from trigrid_agent.policy.base import View
+from trigrid_agent.robot_map import RobotMap
+from trigrid_world import engine
+from trigrid_world.params import RunParams
+
+GRID = Grid(0.0, 0.0, 0.0, 1.0)
+
+
+def corridor(length: int, visited: range, open_: tuple[int, ...]) -> RobotMap:
+    """A straight corridor of labels (a, 0), walls (BLOCKED) on both sides."""
+    m = RobotMap()
+    for a in range(-1, length + 1):
+        m.mark((a, 1), BLOCKED)
+        m.mark((a, -1), BLOCKED)
+    m.mark((-1, 0), BLOCKED)
+    m.mark((length, 0), BLOCKED)
+    for a in visited:
+        m.mark((a, 0), VISITED)
+    for a in open_:
+        m.mark((a, 0), OPEN)
+    return m
+
+
+def view(m: RobotMap, here, others=None, claims=None, unreachable=()) -> View:
+    cands = tuple(w for w in neighbours(here) if m.get(w) >= OPEN and w not in unreachable)
+    return View(here, cands, m, GRID, tuple(unreachable), others or {}, claims or {}, 0)
+
+
+def test_registry_and_bad_names():
+    assert policy.POLICIES[0] == "paper"
+    assert {"paper", "nearest", "spread", "split"} <= set(policy.POLICIES)
+    with pytest.raises(ValueError, match="choose one of paper, nearest"):
+        policy.check("greedy")
+    with pytest.raises(ValueError):
+        policy.make("", np.random.default_rng(0))
+
+
+@pytest.mark.parametrize("name", policy.POLICIES)
+def test_every_policy_keeps_the_stop_rule(name):
+    m = corridor(5, range(5), ())
+    p = policy.make(name, np.random.default_rng(0), 1)
+    assert p.choose(view(m, (2, 0))) is None
+
+
+@pytest.mark.parametrize("name", ["nearest", "spread", "split"])
+def test_walks_a_shortest_path_to_the_nearest_unvisited_vertex(name):
+    # visited 0..9, unvisited at 1 (distance 5 from 6) and 13 (distance 7 from 6); 10-12 unknown
+    m = corridor(14, range(2, 10), (1, 13))
+    p = policy.make(name, np.random.default_rng(3), 1)
+    here, walk = (6, 0), []
+    for _ in range(5):
+        here = p.choose(view(m, here))
+        walk.append(here[0])
+    assert walk == [5, 4, 3, 2, 1]
+
+
+def test_the_paper_policy_steps_at_random_there():
+    m = corridor(14, range(2, 10), (1, 13))
+    rng = np.random.default_rng(0)
+    picks = {policy.make("paper", rng).choose(view(m, (6, 0))) for _ in range(50)}
+    assert picks == {(5, 0), (7, 0)}
+
+
+def test_nearest_avoids_an_edge_it_saw_blocked():
+    # an open triangle of visited vertices; the direct edge (0,0)->(1,0) leaves W
+    m = RobotMap()
+    for v in [(0, 0), (1, 0), (0, 1), (1, 1)]:
+        m.mark(v, VISITED)
+    m.mark((2, 0), OPEN)
+    for w in {n for v in [(0, 0), (1, 0), (0, 1), (1, 1), (2, 0)] for n in neighbours(v)}:
+        if m.get(w) == 0:
+            m.mark(w, BLOCKED)
+    p = policy.make("nearest", np.random.default_rng(0))
+    nxt = p.choose(view(m, (0, 0), unreachable=((1, 0),)))
+    assert nxt == (0, 1)                              # around, not through the blocked edge
+    assert ((0, 0), (1, 0)) in p.blocked
+
+
+def test_spread_takes_the_unvisited_neighbour_farthest_from_a_robot_it_perceives():
+    m = RobotMap()
+    m.mark((0, 0), VISITED)
+    for w in neighbours((0, 0)):
+        m.mark(w, OPEN)
+    other = GRID.vertex((1, 0))                       # a robot on the (1, 0) side
+    for seed in range(20):
+        p = policy.make("spread", np.random.default_rng(seed))
+        assert p.choose(view(m, (0, 0), others={2: other})) == (-1, 0)
+    plain = {policy.make("spread", np.random.default_rng(s)).choose(view(m, (0, 0)))
+             for s in range(40)}
+    assert len(plain) == 6                            # alone, it draws as eq. (4) does
+
+
+def test_split_sends_two_robots_that_hear_each_other_to_different_ends():
+    # both know the same corridor: unvisited at 0 and at 12; robot 1 at 5, robot 2 at 7
+    m = corridor(13, range(1, 12), (0, 12))
+    p1 = policy.make("split", np.random.default_rng(0), 1)
+    p2 = policy.make("split", np.random.default_rng(0), 2)
+    assert p1.choose(view(m, (5, 0), others={2: GRID.vertex((7, 0))})) == (4, 0)
+    assert p2.choose(view(m, (7, 0), others={1: GRID.vertex((5, 0))})) == (8, 0)
+    assert p1.target == (0, 0) and p2.target == (12, 0)
+    # nearest alone would send robot 2 the same way as robot 1 when it is nearer to 0
+    m2 = corridor(13, range(1, 12), (0, 12))
+    alone = policy.make("nearest", np.random.default_rng(0), 2)
+    assert alone.choose(view(m2, (5, 0))) == (4, 0)
+    p2b = policy.make("split", np.random.default_rng(0), 2)
+    assert p2b.choose(view(m2, (5, 0), others={1: GRID.vertex((4, 0))})) == (6, 0)
+
+
+def test_split_respects_a_declared_target():
+    # robot 2 at 5, robot 1 at 7: by distance the unvisited vertex 0 falls to robot 2 ...
+    m = corridor(13, range(1, 12), (0, 12))
+    p2 = policy.make("split", np.random.default_rng(0), 2)
+    assert p2.choose(view(m, (5, 0), others={1: GRID.vertex((7, 0))})) == (4, 0)
+    # ... but robot 1 declared it is headed for 1, next to 0: robot 2 takes the other end
+    p2 = policy.make("split", np.random.default_rng(0), 2)
+    nxt = p2.choose(view(m, (5, 0), others={1: GRID.vertex((7, 0))}, claims={1: (1, 0)}))
+    assert nxt == (6, 0)
+
+
+def test_split_hugs_what_is_done_when_alone():
+    m = RobotMap()
+    for v in [(0, 0), (1, -1), (2, -1)]:              # (1, 0) borders all three
+        m.mark(v, VISITED)
+    for w in neighbours((0, 0)):
+        if m.get(w) == 0:
+            m.mark(w, OPEN)
+    picks = {policy.make("split", np.random.default_rng(s), 1).choose(view(m, (0, 0)))
+             for s in range(20)}
+    assert picks == {(1, 0)}
+
+
+def brute_distances(m: RobotMap, sources):
+    dist = {s: 0 for s in sources}
+    queue = deque(sources)
+    while queue:
+        u = queue.popleft()
+        for w in neighbours(u):
+            if w not in dist and m.get(w) >= OPEN:
+                dist[w] = dist[u] + 1
+                queue.append(w)
+    return dist
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.integers(-4, 4), st.integers(-4, 4), st.sampled_from(
+    [BLOCKED, OPEN, VISITED])), min_size=1, max_size=60), st.integers(0, 10 ** 6))
+def test_searches_match_brute_force(cells, seed):
+    m = RobotMap()
+    for a, b, s in cells:
+        m.mark((a, b), s)
+    free = sorted(v for v, s in m.states.items() if s >= OPEN)
+    if not free:
+        return
+    rng = np.random.default_rng(seed)
+    start = free[int(rng.integers(len(free)))]
+    dist, parent, found = paths.search(m, start, stop_at_first=False)
+    assert dist == brute_distances(m, [start])
+    assert set(found) == {v for v in dist if m.get(v) == OPEN and v != start}
+    for v in found:
+        assert len(paths.path_to(parent, start, v)) == dist[v]
+    srcs = [(int(i) + 1, free[int(j)]) for i, j in
+            enumerate(rng.integers(len(free), size=min(3, len(free))))]
+    d2, owner = paths.owners(m, srcs)
+    assert d2 == brute_distances(m, [lb for _, lb in srcs])
+    for v, o in owner.items():
+        best = min((brute_distances(m, [lb]).get(v, 10 ** 9), sid) for sid, lb in srcs)
+        assert o == best[1]
+
+
+@pytest.mark.parametrize("robots,seed,steps", [(3, 0, 350), (12, 0, 134), (12, 1, 208),
+                                               (12, 2, 223)])
+def test_paper_policy_runs_are_unchanged(robots, seed, steps):
+    """Pinned from the runs before the other policies existed (same seed, same run)."""
+    s = engine.run(RunParams(robots=robots, seed=seed, policy="paper")).summary()
+    assert s["search_steps"] == steps
+
+
+@pytest.mark.parametrize("name", [p for p in policy.POLICIES if p != "paper"])
+def test_each_policy_searches_faster_than_paper_on_the_default_map(name):
+    steps = {p: [engine.run(RunParams(robots=8, seed=s, policy=p)).summary()["search_steps"]
+                 for s in range(4)] for p in ("paper", name)}
+    assert np.median(steps[name]) < 0.7 * np.median(steps["paper"])
+
+
+def test_a_declared_target_reaches_the_peer_as_the_same_vertex():
+    """Targets travel in the link frame (Remark 3.1): the receiver decodes the sender's
+    target to the same world vertex, through two private frames."""
+    world, robots = engine.build(RunParams(robots=6, seed=2, policy="split"))
+    checked = 0
+    while not world.done and checked < 30:
+        engine.step(world, robots)
+        declared = {}  # sender -> its target in the world frame, as it was sent this step
+        for i in world.live:
+            t = robots[i].policy.target
+            if robots[i].stage == 2 and t is not None:
+                declared[i] = world.frames[i].to_world(robots[i].grid.vertex(t))
+        if world.done:
+            break
+        for j in sorted(world.live):
+            for m in world.inbox(j):
+                d = robots[j]._decode(m)
+                if d is None or d.target is None:
+                    continue
+                got = world.frames[j].to_world(robots[j].grid.vertex(d.target))
+                want = declared[m.sender]
+                assert np.hypot(got[0] - want[0], got[1] - want[1]) < 1e-6
+                checked += 1
+    assert checked >= 30

@@ -1,0 +1,114 @@
+"""`split`: the team splits the known frontier among itself instead of chasing it together.
+
+Robots that hear each other hold nearly the same map (they merge it every step), so each can
+work out the same division of labour locally: every unvisited vertex it knows goes to the
+robot nearest to it along the grid — itself, a robot it perceives within rc (range and
+bearing), or the target that robot declared over the radio — ties to the lower id. The robot
+heads for the nearest vertex that falls to itself. Where nothing falls to it, it takes an
+unvisited neighbour as far from the others as it can, or else heads for the frontier vertex
+where it is least outdone (the one that is nearest to it relative to the others). A robot
+that hears nobody sweeps on its own: an unvisited neighbour that borders most visited or
+blocked vertices (so it leaves no holes to come back for), else the nearest unvisited vertex.
+
+The radio carries each robot's target (`RadioMessage.target`, in the link frame like map
+entries): one point per message. Completion is certain: the division changes as robots
+move, so after `PATIENCE` steps without a change of its map a robot commits to the plan to
+its nearest unvisited vertex, which it keeps until the map changes — and the map only
+changes finitely often.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..grid import NEIGHBOUR_OFFSETS, Label, neighbours
+from ..messages import BLOCKED, VISITED
+from . import paths
+from .base import View
+from .nearest import Nearest
+
+PATIENCE = 50  # steps without a map change before the robot stops re-dividing and commits
+FAR = 1 << 30
+
+
+def _enclosure(states: dict[Label, int], v: Label) -> int:
+    """How many of v's neighbours are done with (visited or blocked)."""
+    return sum(states.get(w, 0) in (VISITED, BLOCKED) for w in neighbours(v))
+
+
+class Split(Nearest):
+    name = "split"
+
+    def reset(self) -> None:
+        super().reset()
+        self.goal: Label | None = None
+        self.idle_since = (-1, 0)  # (map log length, steps spent re-dividing at that length)
+
+    @property
+    def target(self) -> Label | None:
+        return self.goal
+
+    def choose(self, view: View) -> Label | None:
+        self.note_edges(view)
+        m = view.robot_map
+        if not m.has_unvisited():
+            self.plan, self.goal = [], None
+            return None                                   # eq. (5)
+        n_log, spent = self.idle_since
+        spent = spent + 1 if n_log == len(m.log) else 0
+        self.idle_since = (len(m.log), spent)
+        unvisited = [c for c in sorted(view.candidates) if not m.visited(c)]
+        if not view.others or spent > PATIENCE:
+            nxt = self._alone(view, unvisited)
+        else:
+            nxt = self._divide(view, unvisited)
+        self.goal = self.plan[-1] if self.plan else nxt
+        return nxt
+
+    def _alone(self, view: View, unvisited: list[Label]) -> Label | None:
+        if not unvisited:
+            return self.follow(view)
+        self.plan = []
+        states = view.robot_map.states
+        score = [_enclosure(states, c) for c in unvisited]
+        best = max(score)
+        return self._draw([c for c, s in zip(unvisited, score, strict=True) if s == best])
+
+    def _divide(self, view: View, unvisited: list[Label]) -> Label | None:
+        m = view.robot_map
+        order = tuple(NEIGHBOUR_OFFSETS[i] for i in self.rng.permutation(6))
+        found: list[Label] = []
+        for unknown in (False, True):
+            dist, parent, found = paths.search(m, view.here, self.blocked, order, unknown,
+                                               stop_at_first=False)
+            if found:
+                break
+        if not found:
+            return self.follow(view)
+        peers = [(j, view.grid.label(p)) for j, p in view.others.items()]
+        peers += [(j, t) for j, t in view.claims.items() if j in view.others]
+        theirs, owner = paths.owners(m, peers, self.blocked, unknown)
+        mine = [v for v in found
+                if (dist[v], self.me) < (theirs.get(v, FAR), owner.get(v, FAR))]
+        if mine:
+            best = min(mine, key=lambda v: (dist[v], -_enclosure(m.states, v)))
+        elif unvisited:
+            self.plan = []
+            return self._farthest_from_others(view, unvisited)
+        else:
+            best = max(found, key=lambda v: (theirs.get(v, FAR) - dist[v], -dist[v]))
+        self.plan = paths.path_to(parent, view.here, best)
+        self.planned_at = -1  # re-divide at the next step
+        nxt = self.plan[0]
+        return nxt if nxt in view.candidates else self.follow(view)
+
+    def _farthest_from_others(self, view: View, unvisited: list[Label]) -> Label:
+        pts = [view.grid.vertex(c) for c in unvisited]
+        clearance = [min(math.hypot(p[0] - o[0], p[1] - o[1]) for o in view.others.values())
+                     for p in pts]
+        best = max(clearance)
+        return self._draw([c for c, d in zip(unvisited, clearance, strict=True)
+                           if d >= best - 1e-9 * view.grid.side])
+
+    def _draw(self, options: list[Label]) -> Label:
+        return options[int(self.rng.integers(len(options)))]
