@@ -20,11 +20,6 @@ from ..robot_map import RobotMap
 Edge = tuple[Label, Label]
 
 
-def _passable_known(robot_map: RobotMap) -> Callable[[Label], bool]:
-    states = robot_map.states
-    return lambda v: states.get(v, 0) >= OPEN
-
-
 def _passable_boxed(robot_map: RobotMap) -> Callable[[Label], bool]:
     states = robot_map.states
     if not states:
@@ -48,7 +43,7 @@ def search(
     With stop_at_first the search ends at the first OPEN vertex (the nearest one); otherwise
     it runs over the whole passable part of the map. `offsets` fixes the tie order.
     """
-    passable = (_passable_boxed if unknown else _passable_known)(robot_map)
+    passable = _passable_boxed(robot_map) if unknown else None
     states = robot_map.states
     dist = {start: 0}
     parent: dict[Label, Label] = {}
@@ -59,7 +54,9 @@ def search(
         du = dist[u] + 1
         for da, db in offsets:
             w = (u[0] + da, u[1] + db)
-            if w in dist or not passable(w) or (u, w) in blocked:
+            if w in dist or (u, w) in blocked:
+                continue
+            if not (passable(w) if passable else states.get(w, 0) >= OPEN):
                 continue
             dist[w] = du
             parent[w] = u
@@ -106,7 +103,8 @@ def owners(
     Equal distances go to the lower id, so every robot that holds the same map and hears the
     same peers splits the map the same way.
     """
-    passable = (_passable_boxed if unknown else _passable_known)(robot_map)
+    passable = _passable_boxed(robot_map) if unknown else None
+    states = robot_map.states
     dist: dict[Label, int] = {}
     owner: dict[Label, int] = {}
     queue: deque[Label] = deque()
@@ -119,7 +117,9 @@ def owners(
         du = dist[u] + 1
         for da, db in NEIGHBOUR_OFFSETS:
             w = (u[0] + da, u[1] + db)
-            if w in dist or not passable(w) or (u, w) in blocked:
+            if w in dist or (u, w) in blocked:
+                continue
+            if not (passable(w) if passable else states.get(w, 0) >= OPEN):
                 continue
             dist[w], owner[w] = du, owner[u]
             queue.append(w)
