@@ -55,7 +55,7 @@ def key(row: dict) -> Key:
     return (str(row["policy"]), int(row["robots"]), int(row["seed"]))
 
 
-def _bar(done: int, total: int, started: float, skipped: int) -> str:
+def progress_bar(done: int, total: int, started: float, skipped: int) -> str:
     width = 30
     frac = done / total if total else 1.0
     fill = int(width * frac)
@@ -131,7 +131,7 @@ def sweep(base: RunParams, robot_counts: list[int], trials: int, out: Path, engi
                 now = time.monotonic()
                 if not quiet and (tty or now - shown > 5.0 or finished == total):
                     shown = now
-                    line = _bar(finished, total, started, skipped)
+                    line = progress_bar(finished, total, started, skipped)
                     sys.stderr.write(line if tty else line.lstrip("\r") + "\n")
                     sys.stderr.flush()
     if not quiet and tty:
