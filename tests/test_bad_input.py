@@ -11,8 +11,8 @@ maps:   missing file, empty file, not YAML, not a mapping, unknown key, no bound
         robots
 options: --robots 0/-1/100000, --seed -1, --max-steps 0/huge, --message-loss 1.5,
         --comm-delay -1, --step-timeout 0, --consensus-tolerance 0/NaN/5, --agree-steps 0,
-        --frames bogus, a non-integer --robots, an unknown option, a params file of the wrong
-        shape, an output directory that is not empty
+        --frames bogus, a non-integer --robots, an unknown option, a params file (plain or
+        ROS) of the wrong shape, an output directory that is not empty
 policies: an unknown name in `run --policy`, in `sweep --policy` (alone or in a list), in a
         params file, in a ROS parameter file's /world or /**/agent section, as the world node's
         or an agent node's ROS parameter; robots of one run with different policies (a ROS
@@ -127,6 +127,12 @@ def test_bad_params_file_and_busy_out_dir(tmp_path, capsys):
     pf.write_text("robots: many\n")
     code, err = run_cli(["run", "--params-file", str(pf), "--out", str(tmp_path / "o")], capsys)
     assert_clean_failure(code, err, tmp_path / "o")
+    for bad in ("/world: [1, 2]\n", "/world:\n  ros__parameters: 5\n",
+                "/world: {ros__parameters: {}}\n/**/agent: {ros__parameters: [1]}\n"):
+        pf.write_text(bad)  # a ROS parameter file of the wrong shape
+        code, err = run_cli(["run", "--params-file", str(pf), "--out", str(tmp_path / "o")],
+                            capsys)
+        assert_clean_failure(code, err, tmp_path / "o")
     busy = tmp_path / "busy"
     busy.mkdir()
     (busy / "x").write_text("mine")

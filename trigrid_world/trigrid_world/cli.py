@@ -95,7 +95,7 @@ def params_from_args(args: argparse.Namespace) -> RunParams:
             raise UsageError(f"cannot read parameter file {path}: {exc}") from None
         if isinstance(doc, dict) and "/world" in doc:  # a ROS parameter file
             _check_agent_sections(path, doc)
-            doc = (doc["/world"] or {}).get("ros__parameters", {})
+            doc = _ros_parameters(path, doc, "/world")
         if not isinstance(doc, dict):
             raise UsageError(f"parameter file {path} must be a mapping of parameter: value")
         names = {f.name for f in fields(RunParams)}
@@ -110,18 +110,27 @@ def params_from_args(args: argparse.Namespace) -> RunParams:
     return replace(params, **given)
 
 
+def _ros_parameters(path: Path, doc: dict, section: str) -> dict:
+    """The `ros__parameters` mapping of one node's section of a ROS parameter file."""
+    body = doc.get(section) or {}
+    params = body.get("ros__parameters", {}) if isinstance(body, dict) else None
+    if not isinstance(params, dict):
+        raise UsageError(f"parameter file {path}: {section} must be a mapping with a "
+                         "ros__parameters mapping")
+    return params
+
+
 def _check_agent_sections(path: Path, doc: dict) -> None:
     """The robots' sections of a ROS parameter file must name the world's policy.
 
     `trigrid run` starts the robots with the world's parameters, so a different policy there
     would be silently ignored; a file run by hand would start a team the world refuses.
     """
-    world = (doc.get("/world") or {}).get("ros__parameters", {}) or {}
-    want = world.get("policy", RunParams.policy)
-    for section, body in doc.items():
-        if section == "/world" or not isinstance(body, dict):
+    want = _ros_parameters(path, doc, "/world").get("policy", RunParams.policy)
+    for section in doc:
+        if section == "/world":
             continue
-        got = (body.get("ros__parameters") or {}).get("policy")
+        got = _ros_parameters(path, doc, section).get("policy")
         if got is None:
             continue
         try:
@@ -208,6 +217,10 @@ def _print_summary(s: dict, out: Path) -> None:
     print(f"map {s['map']}: {s['robots']} robots, seed {s['seed']}, policy {s.get('policy')}")
     print(f"  |T^| = {s['vertices']} vertices, consensus after {s['consensus_steps']} steps, "
           f"search {search} steps, complete: {s['complete']} ({s['end_reason']})")
+    if s.get("lower_bound") is not None:
+        ratio = f", search / bound = {s['lb_ratio']:.2f}" if s.get("lb_ratio") else ""
+        print(f"  lower bound {s['lower_bound']} steps{ratio}; radio "
+              f"{s.get('radio_bytes_per_robot_step', 0):.0f} bytes per robot per step")
     print(f"  path lengths: {', '.join(f'{x:.1f}' for x in s['path_lengths'])}")
     print(f"  wrote {out / 'summary.json'}" + (f", the bag {s['bag']}" if s.get("bag") else "")
           + (f" and {s['trajectories_png']}" if s.get("trajectories_png") else ""))
