@@ -131,16 +131,37 @@ def test_split_respects_a_declared_target():
     assert nxt == (6, 0)
 
 
-def test_split_hugs_what_is_done_when_alone():
+def test_split_alone_hugs_what_is_done_then_follows_its_heading():
     m = RobotMap()
-    for v in [(0, 0), (1, -1), (2, -1)]:              # (1, 0) borders all three
+    for v in [(0, 0), (1, -1), (2, -1)]:
         m.mark(v, VISITED)
+    m.mark((2, 0), BLOCKED)                           # (1, 0) borders four done vertices
     for w in neighbours((0, 0)):
         if m.get(w) == 0:
             m.mark(w, OPEN)
-    picks = {policy.make("split", np.random.default_rng(s), 1).choose(view(m, (0, 0)))
-             for s in range(20)}
-    assert picks == {(1, 0)}
+    for seed in range(10):
+        p = policy.make("split", np.random.default_rng(seed), 1)
+        p.heading = np.pi                             # pointing the other way: still (1, 0)
+        assert p.choose(view(m, (0, 0))) == (1, 0)
+    fresh = RobotMap()
+    fresh.mark((0, 0), VISITED)
+    for w in neighbours((0, 0)):
+        fresh.mark(w, OPEN)                           # every neighbour borders one: heading
+    for heading, want in [(0.0, (1, 0)), (np.pi / 3, (0, 1)), (-2 * np.pi / 3, (0, -1)),
+                          (np.pi - 0.2, (-1, 0))]:
+        p = policy.make("split", np.random.default_rng(0), 1)
+        p.heading = heading + 0.1
+        assert p.choose(view(fresh, (0, 0))) == want
+
+
+def test_split_heads_away_from_the_robots_it_perceived():
+    fresh = RobotMap()
+    fresh.mark((0, 0), VISITED)
+    for w in neighbours((0, 0)):
+        fresh.mark(w, OPEN)
+    p = policy.make("split", np.random.default_rng(0), 1)
+    p.choose(view(fresh, (0, 0), others={2: GRID.vertex((-1, 0)), 3: GRID.vertex((-1, 1))}))
+    assert abs(p.heading - np.deg2rad(-30)) < 1e-9     # away from their centroid
 
 
 def brute_distances(m: RobotMap, sources):

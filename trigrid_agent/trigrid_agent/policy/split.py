@@ -6,9 +6,16 @@ robot nearest to it along the grid — itself, a robot it perceives within rc (r
 bearing), or the target that robot declared over the radio — ties to the lower id. The robot
 heads for the nearest vertex that falls to itself. Where nothing falls to it, it takes an
 unvisited neighbour as far from the others as it can, or else heads for the frontier vertex
-where it is least outdone (the one that is nearest to it relative to the others). A robot
-that hears nobody sweeps on its own: an unvisited neighbour that borders most visited or
-blocked vertices (so it leaves no holes to come back for), else the nearest unvisited vertex.
+where it is least outdone (the one that is nearest to it relative to the others). A vertex a
+peer stands on or declared is treated as visited: the map learns of such a visit only a step
+or two later (the radio's latency).
+
+A robot that hears nobody sweeps on its own: the unvisited neighbour that borders most visited
+or blocked vertices (so it leaves no holes to come back for), plus the cosine of its bearing
+off the robot's heading (one bordering vertex is worth at most two of them), else the
+nearest unvisited vertex. The heading points away from the robots it last
+perceived (their centroid), in its own frame: robots that part keep going apart, which is what
+keeps teams with a short radio from sweeping one another's ground unknowingly.
 
 The radio carries each robot's target (`RadioMessage.target`, in the link frame like map
 entries): one point per message. Completion is certain: the division changes as robots
@@ -43,6 +50,18 @@ class Split(Nearest):
         super().reset()
         self.goal: Label | None = None
         self.idle_since = (-1, 0)  # (map log length, steps spent re-dividing at that length)
+        self.heading: float | None = None  # radians, own frame
+
+    def _steer(self, view: View) -> None:
+        """Head away from the robots perceived now; a random heading before anyone is seen."""
+        here = view.grid.vertex(view.here)
+        if view.others:
+            cx = sum(p[0] for p in view.others.values()) / len(view.others)
+            cy = sum(p[1] for p in view.others.values()) / len(view.others)
+            if math.hypot(here[0] - cx, here[1] - cy) > 1e-9 * view.grid.side:
+                self.heading = math.atan2(here[1] - cy, here[0] - cx)
+        if self.heading is None:
+            self.heading = float(self.rng.uniform(0.0, 2.0 * math.pi))
 
     @property
     def target(self) -> Label | None:
@@ -54,10 +73,17 @@ class Split(Nearest):
         if not m.has_unvisited():
             self.plan, self.goal = [], None
             return None                                   # eq. (5)
+        self._steer(view)
         n_log, spent = self.idle_since
         spent = spent + 1 if n_log == len(m.log) else 0
         self.idle_since = (len(m.log), spent)
         unvisited = [c for c in sorted(view.candidates) if not m.visited(c)]
+        # A vertex a peer stands on or is about to step on is as good as visited: our map
+        # only learns of its visit a step or two later (the radio's latency).
+        taken = {view.grid.label(p) for p in view.others.values()} | set(view.claims.values())
+        free = [c for c in unvisited if c not in taken]
+        if free or not unvisited:
+            unvisited = free
         if not view.others or spent > PATIENCE:
             nxt = self._alone(view, unvisited)
         else:
@@ -70,9 +96,15 @@ class Split(Nearest):
             return self.follow(view)
         self.plan = []
         states = view.robot_map.states
-        score = [_enclosure(states, c) for c in unvisited]
+        assert self.heading is not None
+        here = view.grid.vertex(view.here)
+        score = []
+        for c in unvisited:
+            p = view.grid.vertex(c)
+            along = math.cos(math.atan2(p[1] - here[1], p[0] - here[0]) - self.heading)
+            score.append(_enclosure(states, c) + along)
         best = max(score)
-        return self._draw([c for c, s in zip(unvisited, score, strict=True) if s == best])
+        return self._draw([c for c, s in zip(unvisited, score, strict=True) if s >= best - 1e-9])
 
     def _divide(self, view: View, unvisited: list[Label]) -> Label | None:
         m = view.robot_map
