@@ -1,0 +1,66 @@
+"""Wall time of a 12-robot search per policy on a map of about 2,000 vertices.
+
+    . scripts/env.sh && python bench/policy_speed.py [--robots 12] [--seeds 3] [--scale 1.8]
+
+A policy may cost more per step than `paper` but, taking far fewer steps, must not take longer
+in wall time (issue 7). The map is the embedded `office` scaled by --scale (1.8: about 2,030
+vertices of T^); the direct engine, one run at a time, so the figures compare on one machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+from trigrid_agent.policy import POLICIES
+from trigrid_world import engine
+from trigrid_world.mapfile import load
+from trigrid_world.params import RunParams
+
+
+def scaled_office(scale: float, directory: Path) -> Path:
+    doc = yaml.safe_load(load("office").text)
+    doc["name"] = f"office_x{scale:g}"
+    doc["boundary"] = [[x * scale, y * scale] for x, y in doc["boundary"]]
+    doc["obstacles"] = [[[x * scale, y * scale] for x, y in o] for o in doc["obstacles"]]
+    path = directory / f"{doc['name']}.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--robots", type=int, default=12)
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--scale", type=float, default=1.8)
+    ap.add_argument("--policies", default=",".join(POLICIES))
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        path = scaled_office(args.scale, Path(tmp))
+        print(f"{'policy':8s} {'seed':>4s} {'|T^|':>6s} {'steps':>6s} {'search':>6s} "
+              f"{'lb_ratio':>8s} {'wall s':>7s} {'ms/step':>7s}")
+        walls: dict[str, list[float]] = {}
+        for policy in args.policies.split(","):
+            for seed in range(args.seeds):
+                t0 = time.perf_counter()
+                world = engine.run(RunParams(map=str(path), robots=args.robots, seed=seed,
+                                             policy=policy))
+                wall = time.perf_counter() - t0
+                s = world.summary()
+                walls.setdefault(policy, []).append(wall)
+                print(f"{policy:8s} {seed:4d} {s['vertices']:6d} {world.k:6d} "
+                      f"{s['search_steps']!s:>6s} {s['lb_ratio']!s:>8s} {wall:7.2f} "
+                      f"{1000 * wall / world.k:7.2f}")
+        base = statistics.median(walls.get("paper", [float("nan")]))
+        for policy, ws in walls.items():
+            print(f"median wall time {policy}: {statistics.median(ws):.2f} s "
+                  f"({statistics.median(ws) / base:.2f} x paper)")
+
+
+if __name__ == "__main__":
+    main()
