@@ -80,6 +80,10 @@ def check_against_direct(out: Path, params: RunParams, summary: dict) -> None:
     ("random:3", 5, 1, {}), ("random:8", 3, 4, {}),
     ("corridors", 4, 2, {"message_loss": 0.3, "comm_delay": 1}),
     ("paper_like", 3, 1, {"frames": "shared"}),
+    # every other policy through the ROS messages: targets travel in RadioMessage.target
+    ("paper_like", 6, 3, {"policy": "nearest"}), ("corridors", 6, 1, {"policy": "spread"}),
+    ("paper_like", 8, 2, {"policy": "split"}),
+    ("corridors", 5, 4, {"policy": "split", "message_loss": 0.2, "comm_delay": 1}),
 ])
 def test_in_process_run_completes_and_matches_direct_engine(ros_context, tmp_path, map_name,
                                                             robots, seed, extra):
@@ -113,15 +117,17 @@ def test_in_process_run_completes_and_matches_direct_engine(ros_context, tmp_pat
     check_against_direct(tmp_path, params, summary)
 
 
-def test_separate_processes_match_in_process_and_direct(tmp_path):
+@pytest.mark.parametrize("policy", ["paper", "split"])
+def test_separate_processes_match_in_process_and_direct(tmp_path, policy):
     out = tmp_path / "run"
     r = subprocess.run([str(TRIGRID), "run", "--map", "corridors", "--robots", "5",
-                        "--seed", "2", "--out", str(out), "--quiet"],
+                        "--seed", "2", "--policy", policy, "--out", str(out), "--quiet"],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["complete"] and summary["robots"] == 5
+    assert summary["complete"] and summary["robots"] == 5 and summary["policy"] == policy
     for i in range(1, 6):
         assert (out / "logs" / f"robot_{i}.log").exists()
-    check_against_direct(out, RunParams(map="corridors", robots=5, seed=2), summary)
+    check_against_direct(out, RunParams(map="corridors", robots=5, seed=2, policy=policy),
+                         summary)
     assert "search" in r.stdout and "complete: True" in r.stdout
