@@ -141,7 +141,7 @@ def test_split_alone_hugs_what_is_done_then_follows_its_heading():
             m.mark(w, OPEN)
     for seed in range(10):
         p = policy.make("split", np.random.default_rng(seed), 1)
-        p.heading = np.pi                             # pointing the other way: still (1, 0)
+        p.heading = np.pi / 2                         # heading across it: still (1, 0)
         assert p.choose(view(m, (0, 0))) == (1, 0)
     fresh = RobotMap()
     fresh.mark((0, 0), VISITED)

@@ -11,11 +11,11 @@ peer stands on or declared is treated as visited: the map learns of such a visit
 or two later (the radio's latency).
 
 A robot that hears nobody sweeps on its own: the unvisited neighbour that borders most visited
-or blocked vertices (so it leaves no holes to come back for), plus the cosine of its bearing
-off the robot's heading (one bordering vertex is worth at most two of them), else the
-nearest unvisited vertex. The heading points away from the robots it last
-perceived (their centroid), in its own frame: robots that part keep going apart, which is what
-keeps teams with a short radio from sweeping one another's ground unknowingly.
+or blocked vertices (so it leaves no holes to come back for), plus twice the cosine of its
+bearing off the robot's heading, else the nearest unvisited vertex. The heading points away
+from the robots it last perceived (their centroid), in its own frame: robots that part keep
+going apart, which is what keeps teams with a short radio from sweeping one another's ground
+unknowingly.
 
 The radio carries each robot's target (`RadioMessage.target`, in the link frame like map
 entries): one point per message. Completion is certain: the division changes as robots
@@ -35,6 +35,7 @@ from .base import View
 from .nearest import Nearest
 
 PATIENCE = 50  # steps without a map change before the robot stops re-dividing and commits
+HEADING = 2.0  # weight of the heading's cosine against one bordering visited/blocked vertex
 FAR = 1 << 30
 
 
@@ -45,6 +46,7 @@ def _enclosure(states: dict[Label, int], v: Label) -> int:
 
 class Split(Nearest):
     name = "split"
+    heading_weight = HEADING
 
     def reset(self) -> None:
         super().reset()
@@ -102,7 +104,7 @@ class Split(Nearest):
         for c in unvisited:
             p = view.grid.vertex(c)
             along = math.cos(math.atan2(p[1] - here[1], p[0] - here[0]) - self.heading)
-            score.append(_enclosure(states, c) + along)
+            score.append(_enclosure(states, c) + self.heading_weight * along)
         best = max(score)
         return self._draw([c for c, s in zip(unvisited, score, strict=True) if s >= best - 1e-9])
 
