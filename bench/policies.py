@@ -30,7 +30,6 @@ import json
 import math
 import sys
 import time
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from pathlib import Path
 
 import numpy as np
@@ -125,38 +124,21 @@ def read_rows(path: Path) -> list[dict]:
 
 def run_all(tasks: list[tuple], csv_path: Path, jobs: int, quiet: bool) -> tuple[list[dict], int]:
     """Run the tasks not yet in csv_path; (every row there, how many were run now)."""
-    from trigrid_world.sweep import progress_bar
+    from trigrid_world.sweep import run_pool
 
     rows = read_rows(csv_path)
     done = {(r["map"], r["policy"], int(r["robots"]), int(r["seed"])) for r in rows}
     todo = [t for t in tasks if (t[0], t[2], t[3], t[4]) not in done]
-    total, skipped = len(tasks), len(tasks) - len(todo)
-    finished, started, shown = skipped, time.monotonic(), 0.0
-    tty = sys.stderr.isatty()
     new = not csv_path.exists() or csv_path.stat().st_size == 0
-    with csv_path.open("a", newline="") as fh, ProcessPoolExecutor(max(1, jobs)) as pool:
+    with csv_path.open("a", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=COLUMNS)
         if new:
             writer.writeheader()
-        queue, pending = list(todo), set[Future]()
-        while queue or pending:
-            while queue and len(pending) < 2 * max(1, jobs):
-                pending.add(pool.submit(one, queue.pop(0)))
-            fin, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for f in fin:
-                row = f.result()
-                writer.writerow(row)
-                fh.flush()
-                rows.append({k: "" if row.get(k) is None else str(row[k]) for k in COLUMNS})
-                finished += 1
-            now = time.monotonic()
-            if not quiet and (tty or now - shown > 10.0 or finished == total):
-                shown = now
-                line = progress_bar(finished, total, started, skipped)
-                sys.stderr.write(line if tty else line.lstrip("\r") + "\n")
-                sys.stderr.flush()
-    if not quiet and tty:
-        sys.stderr.write("\n")
+        for row in run_pool(one, todo, jobs, len(tasks), len(tasks) - len(todo), quiet,
+                            every=10.0):
+            writer.writerow(row)
+            fh.flush()
+            rows.append({k: "" if row.get(k) is None else str(row[k]) for k in COLUMNS})
     return rows, len(todo)
 
 

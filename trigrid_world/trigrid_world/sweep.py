@@ -15,9 +15,12 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import asdict, replace
+from functools import partial
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -66,6 +69,36 @@ def progress_bar(done: int, total: int, started: float, skipped: int) -> str:
             f"{el:5.0f} s elapsed, eta {eta:5.0f} s")
 
 
+def run_pool(fn: Callable[[Any], dict], args: list, jobs: int, total: int, skipped: int,
+             quiet: bool, every: float = 5.0) -> Iterator[dict]:
+    """fn(arg) for every arg on a process pool, yielding each row as it finishes, with the
+    progress bar on stderr (redrawn on a terminal, a line every `every` s in a log).
+
+    At most two tasks per worker are queued, so an interrupted run loses little and the
+    caller can write each row (a resumable CSV) as it comes.
+    """
+    started, shown, finished = time.monotonic(), 0.0, skipped
+    tty = sys.stderr.isatty()
+    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
+        pending: set[Future] = set()
+        queue = list(args)
+        while queue or pending:
+            while queue and len(pending) < 2 * max(1, jobs):
+                pending.add(pool.submit(fn, queue.pop(0)))
+            fin, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in fin:
+                finished += 1
+                yield f.result()
+            now = time.monotonic()
+            if not quiet and (tty or now - shown > every or finished == total):
+                shown = now
+                line = progress_bar(finished, total, started, skipped)
+                sys.stderr.write(line if tty else line.lstrip("\r") + "\n")
+                sys.stderr.flush()
+    if not quiet and tty:
+        sys.stderr.write("\n")
+
+
 def _read_rows(csv_path: Path) -> list[dict]:
     """The rows already there; a CSV with other columns (an older trigrid's) is refused."""
     if not csv_path.exists() or csv_path.stat().st_size == 0:
@@ -104,38 +137,16 @@ def sweep(base: RunParams, robot_counts: list[int], trials: int, out: Path, engi
     tasks = [(p, n, s) for n in robot_counts for p in policies for s in seeds]
     todo = [t for t in tasks if t not in done]
     new_file = not csv_path.exists() or csv_path.stat().st_size == 0
-    started = time.monotonic()
-    total, skipped = len(tasks), len(tasks) - len(todo)
-    finished = skipped
-    tty = sys.stderr.isatty()
-    shown = 0.0
+    runs = [replace(base, policy=p, robots=n, seed=s) for p, n, s in todo]
     with csv_path.open("a", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=COLUMNS)
         if new_file:
             writer.writeheader()
-        with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
-            pending: set[Future] = set()
-            queue = list(todo)
-            while queue or pending:
-                while queue and len(pending) < 2 * max(1, jobs):
-                    p, n, s = queue.pop(0)
-                    pending.add(pool.submit(one_run, replace(base, policy=p, robots=n, seed=s),
-                                            engine))
-                fin, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for f in fin:
-                    row = f.result()
-                    writer.writerow(row)
-                    fh.flush()
-                    rows.append({k: "" if v is None else str(v) for k, v in row.items()})
-                    finished += 1
-                now = time.monotonic()
-                if not quiet and (tty or now - shown > 5.0 or finished == total):
-                    shown = now
-                    line = progress_bar(finished, total, started, skipped)
-                    sys.stderr.write(line if tty else line.lstrip("\r") + "\n")
-                    sys.stderr.flush()
-    if not quiet and tty:
-        sys.stderr.write("\n")
+        for row in run_pool(partial(one_run, engine=engine), runs, jobs, len(tasks),
+                            len(tasks) - len(todo), quiet):
+            writer.writerow(row)
+            fh.flush()
+            rows.append({k: "" if v is None else str(v) for k, v in row.items()})
     wanted = set(tasks)
     return [r for r in rows if key(r) in wanted]
 
