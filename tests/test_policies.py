@@ -241,3 +241,23 @@ def test_a_declared_target_reaches_the_peer_as_the_same_vertex():
                 assert np.hypot(got[0] - want[0], got[1] - want[1]) < 1e-6
                 checked += 1
     assert checked >= 30
+
+
+def test_split_leaves_a_vertex_a_peer_declared_to_the_peer():
+    # robot 2 at (0, 0): unvisited neighbours (1, 0) and (0, 1), both nearer (by id) to robot 1
+    # at (1, 1); robot 1 declared (1, 0), so robot 2 takes (0, 1), whatever its draws
+    m = RobotMap()
+    for v in [(0, 0), (1, 1)]:
+        m.mark(v, VISITED)
+    m.mark((1, 0), OPEN)
+    m.mark((0, 1), OPEN)
+    for w in {n for v in [(0, 0), (1, 1), (1, 0), (0, 1)] for n in neighbours(v)}:
+        if m.get(w) == 0:
+            m.mark(w, BLOCKED)
+    peer = {1: GRID.vertex((1, 1))}
+    declared = {policy.make("split", np.random.default_rng(s), 2).choose(
+        view(m, (0, 0), others=peer, claims={1: (1, 0)})) for s in range(20)}
+    assert declared == {(0, 1)}
+    undeclared = {policy.make("split", np.random.default_rng(s), 2).choose(
+        view(m, (0, 0), others=peer)) for s in range(20)}
+    assert undeclared == {(0, 1), (1, 0)}
