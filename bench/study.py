@@ -18,13 +18,13 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 
-def one(task: tuple[int, int]) -> dict:
+def one(task: tuple[int, int, str]) -> dict:
     from trigrid_world.engine import drive
     from trigrid_world.random_maps import random_run
 
-    base, index = task
+    base, index, policy = task
     world, robots = random_run(np.random.default_rng([base, index]), max_robots=15,
-                               name=f"random-{base}-{index}")
+                               name=f"random-{base}-{index}", policy=policy)
     drive(world, robots)
     s = world.summary()
     return {"index": index, "robots": world.config.robots, "seed": world.config.seed,
@@ -46,11 +46,19 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", help="write every run's record to this file")
+    ap.add_argument("--policy", default="paper", help="stage-2 policy (default paper)")
     args = ap.parse_args()
+    from trigrid_agent.policy import check
+
+    try:
+        check(args.policy)
+    except ValueError as exc:
+        ap.error(str(exc))
     t0 = time.monotonic()
     results = []
     with ProcessPoolExecutor(args.jobs) as pool:
-        for r in pool.map(one, [(args.seed, i) for i in range(args.runs)], chunksize=4):
+        for r in pool.map(one, [(args.seed, i, args.policy) for i in range(args.runs)],
+                            chunksize=4):
             results.append(r)
             if len(results) % 25 == 0 or len(results) == args.runs:
                 el = time.monotonic() - t0
@@ -59,7 +67,8 @@ def main() -> int:
                       end="", file=sys.stderr, flush=True)
     print(file=sys.stderr)
     failed = [r for r in results if not r["complete"]]
-    print(f"runs: {len(results)}  wall time: {time.monotonic() - t0:.0f} s  jobs: {args.jobs}")
+    print(f"policy {args.policy}, runs: {len(results)}  wall time: "
+          f"{time.monotonic() - t0:.0f} s  jobs: {args.jobs}")
     print(f"failures: {len(failed)}")
     for r in failed[:10]:
         print(f"  run {r['index']}: {r['robots']} robots, seed {r['seed']}: {r['end_reason']}")
