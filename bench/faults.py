@@ -41,11 +41,12 @@ def started(out: Path, proc: subprocess.Popen) -> bool:
     return False
 
 
-def kill_trial(rng: np.random.Generator, seed: int) -> bool:
+def kill_trial(rng: np.random.Generator, seed: int, policy: str) -> bool:
     victim = int(rng.integers(1, 5))
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
         proc = subprocess.Popen([str(TRIGRID), "run", "--robots", "4", "--seed", str(seed),
+                                 "--policy", policy,
                                  "--step-timeout", "1", "--out", str(out), "--quiet",
                                  "--no-plot"], stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
@@ -85,13 +86,16 @@ def signal_trial(sig: int) -> bool:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=10)
+    ap.add_argument("--policy", default="paper", help="stage-2 policy of the runs (paper)")
     args = ap.parse_args()
     rng = np.random.default_rng(2026)
     results = {}
-    results["kill a robot"] = [kill_trial(rng, 100 + t) for t in range(args.trials)]
+    results["kill a robot"] = [kill_trial(rng, 100 + t, args.policy)
+                               for t in range(args.trials)]
     results["30% radio loss"] = [
         (lambda w: w.summary()["complete"] and w.grid_spread() < 1e-4)(
-            engine.run(RunParams(robots=int(rng.integers(2, 13)), seed=t, message_loss=0.3)))
+            engine.run(RunParams(robots=int(rng.integers(2, 13)), seed=t, message_loss=0.3,
+                                 policy=args.policy)))
         for t in range(2 * args.trials)]
     results["SIGINT/SIGTERM"] = [signal_trial(s) for s in
                                  [signal.SIGINT, signal.SIGTERM] * max(1, args.trials // 4)]
