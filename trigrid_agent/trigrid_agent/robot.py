@@ -263,9 +263,8 @@ class Robot:
         if len(m.map) and self.grid is not None and same_grid:
             xs, ys = link.decode_points(np.array(m.map.x), np.array(m.map.y))
             for x, y, state in zip(xs.tolist(), ys.tolist(), m.map.state, strict=True):
-                label = self.grid.label((x, y))
-                v = self.grid.vertex(label)
-                if math.hypot(v[0] - x, v[1] - y) <= SNAP * self.params.side:
+                label = self._snap(x, y)
+                if label is not None:
                     entries.append((label, int(state)))
                 else:
                     self.rejected_entries += 1
@@ -273,11 +272,15 @@ class Robot:
         target = None
         if m.target is not None and self.grid is not None and same_grid:
             (tx,), (ty,) = link.decode_points(np.array([m.target[0]]), np.array([m.target[1]]))
-            label = self.grid.label((float(tx), float(ty)))
-            v = self.grid.vertex(label)
-            if math.hypot(v[0] - tx, v[1] - ty) <= SNAP * self.params.side:
-                target = label
+            target = self._snap(float(tx), float(ty))
         return Decoded(m.sender, m.stage, m.origin, grid, entries, target)
+
+    def _snap(self, x: float, y: float) -> Label | None:
+        """The label of our grid's vertex at (x, y); None if no vertex is within SNAP."""
+        assert self.grid is not None
+        label = self.grid.label((x, y))
+        v = self.grid.vertex(label)
+        return label if math.hypot(v[0] - x, v[1] - y) <= SNAP * self.params.side else None
 
     def _reply(self, obs: Observation, target: Point, grid_next: Grid) -> StepReply:
         _, links = self._geometry[obs.step]
