@@ -30,6 +30,47 @@ def _passable_boxed(robot_map: RobotMap) -> Callable[[Label], bool]:
     return lambda v: states.get(v, 0) != BLOCKED and a0 <= v[0] <= a1 and b0 <= v[1] <= b1
 
 
+def _bfs(
+    robot_map: RobotMap,
+    sources: list[tuple[int, Label]],
+    blocked: Collection[Edge],
+    offsets: tuple[Label, ...],
+    unknown: bool,
+    stop_at_first: bool,
+) -> tuple[dict[Label, int], dict[Label, Label], dict[Label, int], list[Label]]:
+    """Breadth-first search from every (id, vertex) source at once, the one loop behind
+    `search` and `owners`: (distance, parent, id of the nearest source, OPEN vertices in the
+    order found). Sources enter the queue in id order and every level of the queue keeps that
+    order, so a vertex at equal distance from two sources goes to the lower id."""
+    passable = _passable_boxed(robot_map) if unknown else None
+    states = robot_map.states
+    dist: dict[Label, int] = {}
+    parent: dict[Label, Label] = {}
+    owner: dict[Label, int] = {}
+    found: list[Label] = []
+    queue: deque[Label] = deque()
+    for sid, lb in sorted(sources):
+        if lb not in dist:
+            dist[lb], owner[lb] = 0, sid
+            queue.append(lb)
+    while queue:
+        u = queue.popleft()
+        du = dist[u] + 1
+        for da, db in offsets:
+            w = (u[0] + da, u[1] + db)
+            if w in dist or (u, w) in blocked:
+                continue
+            if not (passable(w) if passable else states.get(w, 0) >= OPEN):
+                continue
+            dist[w], parent[w], owner[w] = du, u, owner[u]
+            if states.get(w, 0) == OPEN:
+                found.append(w)
+                if stop_at_first:
+                    return dist, parent, owner, found
+            queue.append(w)
+    return dist, parent, owner, found
+
+
 def search(
     robot_map: RobotMap,
     start: Label,
@@ -43,28 +84,8 @@ def search(
     With stop_at_first the search ends at the first OPEN vertex (the nearest one); otherwise
     it runs over the whole passable part of the map. `offsets` fixes the tie order.
     """
-    passable = _passable_boxed(robot_map) if unknown else None
-    states = robot_map.states
-    dist = {start: 0}
-    parent: dict[Label, Label] = {}
-    found: list[Label] = []
-    queue = deque([start])
-    while queue:
-        u = queue.popleft()
-        du = dist[u] + 1
-        for da, db in offsets:
-            w = (u[0] + da, u[1] + db)
-            if w in dist or (u, w) in blocked:
-                continue
-            if not (passable(w) if passable else states.get(w, 0) >= OPEN):
-                continue
-            dist[w] = du
-            parent[w] = u
-            if states.get(w, 0) == OPEN:
-                found.append(w)
-                if stop_at_first:
-                    return dist, parent, found
-            queue.append(w)
+    dist, parent, _, found = _bfs(robot_map, [(0, start)], blocked, offsets, unknown,
+                                  stop_at_first)
     return dist, parent, found
 
 
@@ -103,24 +124,5 @@ def owners(
     Equal distances go to the lower id, so every robot that holds the same map and hears the
     same peers splits the map the same way.
     """
-    passable = _passable_boxed(robot_map) if unknown else None
-    states = robot_map.states
-    dist: dict[Label, int] = {}
-    owner: dict[Label, int] = {}
-    queue: deque[Label] = deque()
-    for sid, lb in sorted(sources):
-        if lb not in dist:
-            dist[lb], owner[lb] = 0, sid
-            queue.append(lb)
-    while queue:
-        u = queue.popleft()
-        du = dist[u] + 1
-        for da, db in NEIGHBOUR_OFFSETS:
-            w = (u[0] + da, u[1] + db)
-            if w in dist or (u, w) in blocked:
-                continue
-            if not (passable(w) if passable else states.get(w, 0) >= OPEN):
-                continue
-            dist[w], owner[w] = du, owner[u]
-            queue.append(w)
+    dist, _, owner, _ = _bfs(robot_map, sources, blocked, NEIGHBOUR_OFFSETS, unknown, False)
     return dist, owner
