@@ -111,22 +111,14 @@ def one(task: tuple[str, str, str, int, int, int]) -> dict:
         "wall_time_s": round(time.monotonic() - t0, 3)}
 
 
-def read_rows(path: Path) -> list[dict]:
-    if not path.exists() or path.stat().st_size == 0:
-        return []
-    with path.open(newline="") as fh:
-        reader = csv.DictReader(fh)
-        if reader.fieldnames != COLUMNS:
-            raise SystemExit(f"{path} has other columns than {','.join(COLUMNS)}: "
-                             "choose another --out")
-        return list(reader)
-
-
 def run_all(tasks: list[tuple], csv_path: Path, jobs: int, quiet: bool) -> tuple[list[dict], int]:
     """Run the tasks not yet in csv_path; (every row there, how many were run now)."""
-    from trigrid_world.sweep import run_pool
+    from trigrid_world.sweep import SweepError, read_rows, run_pool
 
-    rows = read_rows(csv_path)
+    try:
+        rows = read_rows(csv_path, COLUMNS)
+    except SweepError as exc:
+        raise SystemExit(str(exc)) from None
     done = {(r["map"], r["policy"], int(r["robots"]), int(r["seed"])) for r in rows}
     todo = [t for t in tasks if (t[0], t[2], t[3], t[4]) not in done]
     new = not csv_path.exists() or csv_path.stat().st_size == 0

@@ -99,15 +99,16 @@ def run_pool(fn: Callable[[Any], dict], args: list, jobs: int, total: int, skipp
         sys.stderr.write("\n")
 
 
-def _read_rows(csv_path: Path) -> list[dict]:
-    """The rows already there; a CSV with other columns (an older trigrid's) is refused."""
+def read_rows(csv_path: Path, columns: list[str] = COLUMNS) -> list[dict]:
+    """The rows a resumable CSV already holds; one with other columns (an older trigrid's)
+    is refused, since its rows cannot be resumed."""
     if not csv_path.exists() or csv_path.stat().st_size == 0:
         return []
     with csv_path.open(newline="") as fh:
         reader = csv.DictReader(fh)
-        if reader.fieldnames != COLUMNS:
+        if reader.fieldnames != columns:
             raise SweepError(f"{csv_path} has the columns {','.join(reader.fieldnames or [])}, "
-                             f"not {','.join(COLUMNS)} (an older trigrid wrote it): choose "
+                             f"not {','.join(columns)} (an older trigrid wrote it): choose "
                              "another --out, or remove that directory to run it again")
         return list(reader)
 
@@ -122,7 +123,7 @@ def sweep(base: RunParams, robot_counts: list[int], trials: int, out: Path, engi
     if trials < 1:
         raise SweepError("--trials must be at least 1")
     csv_path = out / "sweep.csv"
-    rows = _read_rows(csv_path)
+    rows = read_rows(csv_path)
     # the policy is part of each row's key, not of the sweep: policies can be added later
     meta = {"map": base.map, "engine": engine,
             "params": json.loads(replace(base, robots=0, seed=0, policy="paper").to_json())}
