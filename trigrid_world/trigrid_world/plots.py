@@ -16,6 +16,7 @@ from trigrid_agent.grid import Grid, neighbours
 
 from .bagfile import BagRun
 from .mapfile import WorldMap
+from .sweep import completed
 from .world import vertex_set
 
 COLOURS = plt.get_cmap("tab20").colors
@@ -229,10 +230,6 @@ def run_figures(run: BagRun, out: Path) -> list[Path]:
     ]
 
 
-def _complete(row: dict) -> bool:
-    return row["complete"] in (True, "True", "true", "1")
-
-
 def sweep_axes(ax: Axes, rows: list[dict], title: str) -> None:
     """Fig. 4: search duration vs number of robots, one median curve and interquartile band
     per policy, and the median lower bound (dashed): how far each policy is from the best any
@@ -247,7 +244,7 @@ def sweep_axes(ax: Axes, rows: list[dict], title: str) -> None:
         xs, med, q1, q3 = [], [], [], []
         for n in ns:
             sel = [r for r in mine if int(r["robots"]) == n]
-            steps = [int(r["search_steps"]) for r in sel if _complete(r)]
+            steps = [int(r["search_steps"]) for r in sel if completed(r)]
             fail += len(sel) - len(steps)
             if steps:
                 q = np.percentile(steps, [25, 50, 75])

@@ -153,7 +153,8 @@ def sweep(base: RunParams, robot_counts: list[int], trials: int, out: Path, engi
 
 
 def completed(row: dict) -> bool:
-    return row["complete"] in ("True", "true", True)
+    """A CSV row's `complete`, as the csv module wrote it (or a row not yet written)."""
+    return row["complete"] in (True, "True", "true", "1")
 
 
 def policies_of(rows: list[dict]) -> list[str]:
