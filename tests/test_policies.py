@@ -141,7 +141,7 @@ def test_split_alone_hugs_what_is_done_then_follows_its_heading():
             m.mark(w, OPEN)
     for seed in range(10):
         p = policy.make("split", np.random.default_rng(seed), 1)
-        p.heading = np.pi / 2                         # heading across it: still (1, 0)
+        p.heading = np.deg2rad(50)                    # heading nearer (0, 1): still (1, 0)
         assert p.choose(view(m, (0, 0))) == (1, 0)
     fresh = RobotMap()
     fresh.mark((0, 0), VISITED)
@@ -154,7 +154,21 @@ def test_split_alone_hugs_what_is_done_then_follows_its_heading():
         assert p.choose(view(fresh, (0, 0))) == want
 
 
-def test_split_heads_away_from_the_robots_it_perceived():
+def test_split_heads_away_from_q_the_teams_centre():
+    fresh = RobotMap()
+    fresh.mark((2, 1), VISITED)
+    for w in neighbours((2, 1)):
+        fresh.mark(w, OPEN)
+    p = policy.make("split", np.random.default_rng(0), 1)
+    p.choose(view(fresh, (2, 1), others={2: GRID.vertex((3, 1))}))
+    x, y = GRID.vertex((2, 1))
+    assert abs(p.heading - np.arctan2(y - GRID.qy, x - GRID.qx)) < 1e-9
+    before = p.heading
+    p.choose(view(fresh, (2, 1), others={2: GRID.vertex((1, 1))}))
+    assert p.heading == before                          # fixed once set
+
+
+def test_split_on_q_heads_away_from_the_robots_it_perceived():
     fresh = RobotMap()
     fresh.mark((0, 0), VISITED)
     for w in neighbours((0, 0)):

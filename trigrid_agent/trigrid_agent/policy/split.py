@@ -11,11 +11,11 @@ peer stands on or declared is treated as visited: the map learns of such a visit
 or two later (the radio's latency).
 
 A robot that hears nobody sweeps on its own: the unvisited neighbour that borders most visited
-or blocked vertices (so it leaves no holes to come back for), plus twice the cosine of its
-bearing off the robot's heading, else the nearest unvisited vertex. The heading points away
-from the robots it last perceived (their centroid), in its own frame: robots that part keep
-going apart, which is what keeps teams with a short radio from sweeping one another's ground
-unknowingly.
+or blocked vertices (so it leaves no holes to come back for), plus `HEADING` times the cosine
+of its bearing off the robot's heading, else the nearest unvisited vertex. The heading is
+fixed at the first stage-2 step and points away from the grid's q, the team's centre after
+consensus: robots fan out from where they started, which is what keeps teams with a short
+radio from sweeping one another's ground unknowingly.
 
 The radio carries each robot's target (`RadioMessage.target`, in the link frame like map
 entries): one point per message. Completion is certain: the division changes as robots
@@ -35,7 +35,7 @@ from .base import View
 from .nearest import Nearest
 
 PATIENCE = 50  # steps without a map change before the robot stops re-dividing and commits
-HEADING = 2.0  # weight of the heading's cosine against one bordering visited/blocked vertex
+HEADING = 4.0  # weight of the heading's cosine against one bordering visited/blocked vertex
 FAR = 1 << 30
 
 
@@ -55,9 +55,18 @@ class Split(Nearest):
         self.heading: float | None = None  # radians, own frame
 
     def _steer(self, view: View) -> None:
-        """Head away from the robots perceived now; a random heading before anyone is seen."""
-        here = view.grid.vertex(view.here)
-        if view.others:
+        """Fix the heading once: away from q, else from the robots perceived, else at random.
+
+        After stage 1, q is a weighted average of the robots' start positions in each
+        robot's own frame (eq. 1 averages them), so "away from q" fans the team out from its
+        centre with nothing sent over the radio; a robot standing on q looks at its peers.
+        """
+        if self.heading is not None:
+            return
+        here, q = view.grid.vertex(view.here), view.grid.q
+        if math.hypot(here[0] - q[0], here[1] - q[1]) > 0.5 * view.grid.side:
+            self.heading = math.atan2(here[1] - q[1], here[0] - q[0])
+        elif view.others:
             cx = sum(p[0] for p in view.others.values()) / len(view.others)
             cy = sum(p[1] for p in view.others.values()) / len(view.others)
             if math.hypot(here[0] - cx, here[1] - cy) > 1e-9 * view.grid.side:
