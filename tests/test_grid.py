@@ -98,3 +98,27 @@ def test_offsets_are_the_six_unit_moves():
     angles = sorted(round(math.degrees(math.atan2(*reversed(g.vertex(o)))) % 360)
                     for o in NEIGHBOUR_OFFSETS)
     assert angles == [0, 60, 120, 180, 240, 300]
+
+
+@given(angle, coord, coord, st.floats(0.2, 5), st.integers(-30, 30), st.integers(-30, 30),
+       st.floats(0, 0.6), angle)
+def test_label_fast_path_and_snap_agree_with_the_nearest_vertex(theta, qx, qy, side, a, b,
+                                                                 r, phi):
+    """Points at distance r (sides) from vertex (a, b): label() is the nearest vertex,
+    snap() is that label when it is within the tolerance and None otherwise."""
+    g = Grid(theta, qx, qy, side)
+    v = g.vertex((a, b))
+    p = (v[0] + r * side * math.cos(phi), v[1] + r * side * math.sin(phi))
+    d_best, _ = brute_nearest(g, p)
+    lb = g.label(p)
+    assert math.dist(g.vertex(lb), p) == pytest.approx(d_best, abs=1e-9)
+    (snapped,) = g.snap([p[0]], [p[1]], 0.25)
+    if math.dist(g.vertex(lb), p) <= 0.25 * side * (1 - 1e-9):
+        assert snapped == lb
+    elif math.dist(g.vertex(lb), p) > 0.25 * side * (1 + 1e-9):
+        assert snapped is None
+
+
+def test_snap_refuses_a_tolerance_it_cannot_honour():
+    with pytest.raises(ValueError, match="below 0.4"):
+        Grid(0.0, 0.0, 0.0, 1.0).snap([0.0], [0.0], 0.5)

@@ -35,19 +35,32 @@ def test_states_never_go_down():
     assert not m.has_unvisited()
 
 
-def test_ledger_resends_until_acknowledged_and_skips_what_the_peer_told_us():
+def test_ledger_sends_each_change_once_resends_what_is_not_acknowledged_in_time():
     m = RobotMap()
     peer = PeerLedger()
     m.mark((0, 0), VISITED)
     m.mark((1, 0), OPEN)
-    assert peer.delta(m) == {(0, 0): VISITED, (1, 0): OPEN}
-    peer.record_sent(5, m)  # message 5 is lost: no ack
+    assert peer.outgoing(m, 5, patience=2) == {(0, 0): VISITED, (1, 0): OPEN}   # message 5
     m.mark((2, 0), OPEN)
-    assert peer.delta(m) == {(0, 0): VISITED, (1, 0): OPEN, (2, 0): OPEN}
-    peer.record_sent(6, m)
-    peer.acknowledge(6)
-    assert peer.delta(m) == {}
+    assert peer.outgoing(m, 6, patience=2) == {(2, 0): OPEN}      # only what is new
+    peer.acknowledge(6)                                            # 6 arrived, 5 was lost
+    assert peer.outgoing(m, 7, patience=2) == {(0, 0): VISITED, (1, 0): OPEN}   # 5 overdue
+    assert peer.outgoing(m, 8, patience=2) == {}
+    peer.acknowledge(7)
+    assert peer.outgoing(m, 10, patience=2) == {}                  # nothing left in flight
     m.mark((1, 0), VISITED)
     peer.learn([((3, 3), VISITED)])
     m.mark((3, 3), VISITED)
-    assert peer.delta(m) == {(1, 0): VISITED}
+    assert peer.outgoing(m, 11, patience=2) == {(1, 0): VISITED}  # not what the peer told us
+    assert set(peer.pending) == {11}
+
+
+def test_ledger_after_a_long_silence_sends_everything_since():
+    m = RobotMap()
+    peer = PeerLedger()
+    m.mark((0, 0), VISITED)
+    peer.outgoing(m, 1, patience=2)
+    peer.acknowledge(1)
+    for i in range(1, 6):                     # the peer is out of range: nothing is sent
+        m.mark((i, 0), OPEN)
+    assert peer.outgoing(m, 20, patience=2) == {(i, 0): OPEN for i in range(1, 6)}

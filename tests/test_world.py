@@ -86,3 +86,35 @@ def test_sensing_reports_the_robots_own_grid_with_free_and_reachable():
     assert not sensed[(4.5, 5.0)].free            # inside the obstacle
     assert sensed[(2.5, 5.0)].free and sensed[(2.5, 5.0)].reachable
     assert sensed[(3.5, 5.0)].reachable           # where it stands
+
+
+def test_radio_graph_by_cells_equals_all_pairs_and_follows_moves():
+    wmap = parse(BOX.replace("start: [[1,1],[2.5,1],[8,8]]\n", ""))
+    rng = np.random.default_rng(3)
+    w = World(wmap, WorldConfig(robots=30, seed=1))
+    for _ in range(3):
+        for i in w.robot_ids:              # scatter the robots anywhere, cells and all
+            w.positions[i] = (float(rng.uniform(-1, 11)), float(rng.uniform(-1, 11)))
+        w._radio_graph = None
+        for i in w.robot_ids:
+            p = w.positions[i]
+            want = [j for j in w.robot_ids if j != i
+                    and math.dist(p, w.positions[j]) <= wmap.comm_range]
+            got = w.neighbours_of(i)
+            assert [n.id for n in got] == want
+            for n in got:
+                assert n.range == math.dist(p, w.positions[n.id])
+    w.mark_lost(5)
+    assert all(5 not in [n.id for n in w.neighbours_of(i)] for i in w.live)
+
+
+def test_sensing_from_the_cache_equals_sensing_afresh():
+    wmap = parse(BOX)
+    w = World(wmap, WorldConfig(robots=3, seed=2))
+    w.grids[1] = Grid(0.3, 0.2, 0.1, 1.0)
+    first = w.sense(1)
+    assert w.sense(1) == first                               # from the cache
+    g = w._world_grid(1)
+    assert first == w._sense_fresh(1, g, w.positions[1])     # the same as afresh
+    w.grids[1] = Grid(0.5, 0.2, 0.1, 1.0)                    # another grid: sensed anew
+    assert w.sense(1) == w._sense_fresh(1, w._world_grid(1), w.positions[1]) != first

@@ -8,6 +8,7 @@ geometry of the same instant, so the round trip is exact up to rounding.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -29,13 +30,21 @@ class Frame:
     ox: float
     oy: float
 
+    @functools.cached_property
+    def _cs(self) -> tuple[float, float, float, float]:
+        """cos and sin of the rotation and of its inverse, once per frame."""
+        return (math.cos(self.rotation), math.sin(self.rotation),
+                math.cos(-self.rotation), math.sin(-self.rotation))
+
     def to_world(self, p: Point) -> Point:
-        x, y = _rotate(np.array(p[0]), np.array(p[1]), self.rotation)
-        return (float(x) + self.ox, float(y) + self.oy)
+        c, s, _, _ = self._cs
+        x, y = p
+        return (c * x - s * y + self.ox, s * x + c * y + self.oy)
 
     def from_world(self, p: Point) -> Point:
-        x, y = _rotate(np.array(p[0] - self.ox), np.array(p[1] - self.oy), -self.rotation)
-        return (float(x), float(y))
+        _, _, c, s = self._cs
+        x, y = p[0] - self.ox, p[1] - self.oy
+        return (c * x - s * y, s * x + c * y)
 
     def angle_to_world(self, a: float) -> float:
         return a + self.rotation

@@ -6,6 +6,7 @@ The grid is 60-degree symmetric, so headings are compared and averaged on 6*thet
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
@@ -64,7 +65,9 @@ class Grid:
     def q(self) -> Point:
         return (self.qx, self.qy)
 
+    @functools.cached_property
     def _basis(self) -> tuple[float, float, float, float]:
+        """Computed once per grid: every vertex and label goes through it."""
         r = self.side
         return (
             r * math.cos(self.theta),
@@ -74,13 +77,13 @@ class Grid:
         )
 
     def vertex(self, label: Label) -> Point:
-        ax, ay, bx, by = self._basis()
+        ax, ay, bx, by = self._basis
         a, b = label
         return (self.qx + a * ax + b * bx, self.qy + a * ay + b * by)
 
     def coords(self, p: Point) -> tuple[float, float]:
         """Fractional label coordinates of a point."""
-        ax, ay, bx, by = self._basis()
+        ax, ay, bx, by = self._basis
         dx, dy = p[0] - self.qx, p[1] - self.qy
         det = ax * by - ay * bx
         return ((dx * by - dy * bx) / det, (ax * dy - ay * dx) / det)
@@ -92,16 +95,43 @@ class Grid:
         corner in a fixed order, so the choice is deterministic.
         """
         fa, fb = self.coords(p)
+        ax, ay, bx, by = self._basis
+        # Fast path: within 0.4 sides of the rounded corner, no other vertex (>= 0.6 away) can
+        # be nearer; most points asked about are vertices of this grid, give or take rounding.
+        a, b = round(fa), round(fb)
+        vx, vy = self.qx + a * ax + b * bx, self.qy + a * ay + b * by
+        if (vx - p[0]) ** 2 + (vy - p[1]) ** 2 < (0.4 * self.side) ** 2:
+            return (a, b)
         a0, b0 = math.floor(fa), math.floor(fb)
         best: Label = (a0, b0)
         best_d = math.inf
         for da, db in ((0, 0), (1, 0), (0, 1), (1, 1)):
-            cand = (a0 + da, b0 + db)
-            v = self.vertex(cand)
-            d = (v[0] - p[0]) ** 2 + (v[1] - p[1]) ** 2
+            a, b = a0 + da, b0 + db
+            vx, vy = self.qx + a * ax + b * bx, self.qy + a * ay + b * by
+            d = (vx - p[0]) ** 2 + (vy - p[1]) ** 2
             if d < best_d - 1e-18:
-                best, best_d = cand, d
+                best, best_d = (a, b), d
         return best
+
+    def snap(self, xs: Iterable[float], ys: Iterable[float], tol: float) -> list[Label | None]:
+        """For each point, the label of the vertex within `tol` sides of it, else None.
+
+        With tol < 0.4 that vertex, if any, is the rounded corner of label()'s fast path, so
+        this is label() plus a distance check, in one loop for a whole map fragment.
+        """
+        if not tol < 0.4:
+            raise ValueError(f"snap tolerance must be below 0.4 sides, got {tol}")
+        ax, ay, bx, by = self._basis
+        qx, qy = self.qx, self.qy
+        det = ax * by - ay * bx
+        lim = tol * self.side
+        out: list[Label | None] = []
+        for x, y in zip(xs, ys, strict=True):
+            dx, dy = x - qx, y - qy
+            a, b = round((dx * by - dy * bx) / det), round((ax * dy - ay * dx) / det)
+            vx, vy = qx + a * ax + b * bx, qy + a * ay + b * by
+            out.append((a, b) if math.hypot(vx - x, vy - y) <= lim else None)
+        return out
 
     def nearest(self, p: Point) -> Point:
         return self.vertex(self.label(p))
@@ -118,10 +148,12 @@ class Grid:
         span = int(math.ceil(radius / (self.side * math.sin(SIXTY)))) + 1
         lim = (radius * (1.0 + 1e-9) + 1e-12) ** 2
         ca, cb = int(round(fa)), int(round(fb))
+        ax, ay, bx, by = self._basis
+        px, py = p
         for a in range(ca - span, ca + span + 1):
             for b in range(cb - span, cb + span + 1):
-                v = self.vertex((a, b))
-                if (v[0] - p[0]) ** 2 + (v[1] - p[1]) ** 2 <= lim:
+                vx, vy = self.qx + a * ax + b * bx, self.qy + a * ay + b * by
+                if (vx - px) ** 2 + (vy - py) ** 2 <= lim:
                     yield (a, b)
 
     def distance_to(self, other: Grid) -> tuple[float, float]:

@@ -183,8 +183,11 @@ class Robot:
         self.robot_map.mark(here, VISITED)
         candidates: list[Label] = []
         unreachable: list[Label] = []
-        for sv in obs.sensed:
-            label = grid.label((sv.x, sv.y))
+        sensed = obs.sensed
+        snapped = grid.snap([sv.x for sv in sensed], [sv.y for sv in sensed], SNAP)
+        for sv, label in zip(sensed, snapped, strict=True):
+            if label is None:  # not a vertex of our grid (never from the world): the nearest
+                label = grid.label((sv.x, sv.y))
             if not sv.free:
                 self.robot_map.mark(label, BLOCKED)
             elif is_neighbour(here, label):
@@ -262,8 +265,8 @@ class Robot:
         same_grid = self.stage == SEARCH and m.origin == self.origin
         if len(m.map) and self.grid is not None and same_grid:
             xs, ys = link.decode_points(np.array(m.map.x), np.array(m.map.y))
-            for x, y, state in zip(xs.tolist(), ys.tolist(), m.map.state, strict=True):
-                label = self._snap(x, y)
+            labels = self.grid.snap(xs.tolist(), ys.tolist(), SNAP)
+            for label, state in zip(labels, m.map.state, strict=True):
                 if label is not None:
                     entries.append((label, int(state)))
                 else:
@@ -272,15 +275,8 @@ class Robot:
         target = None
         if m.target is not None and self.grid is not None and same_grid:
             (tx,), (ty,) = link.decode_points(np.array([m.target[0]]), np.array([m.target[1]]))
-            target = self._snap(float(tx), float(ty))
+            target = self.grid.snap([float(tx)], [float(ty)], SNAP)[0]
         return Decoded(m.sender, m.stage, m.origin, grid, entries, target)
-
-    def _snap(self, x: float, y: float) -> Label | None:
-        """The label of our grid's vertex at (x, y); None if no vertex is within SNAP."""
-        assert self.grid is not None
-        label = self.grid.label((x, y))
-        v = self.grid.vertex(label)
-        return label if math.hypot(v[0] - x, v[1] - y) <= SNAP * self.params.side else None
 
     def _reply(self, obs: Observation, target: Point, grid_next: Grid) -> StepReply:
         _, links = self._geometry[obs.step]
@@ -293,8 +289,8 @@ class Robot:
             ledger = self._ledger(peer)
             fragment = MapFragment()
             if self.stage == SEARCH and ledger.stage == SEARCH and ledger.origin == self.origin:
-                delta = ledger.delta(self.robot_map)
-                ledger.record_sent(obs.step, self.robot_map)
+                # an ack is back 2 + 2 * delay steps after the message went out
+                delta = ledger.outgoing(self.robot_map, obs.step, 2 + 2 * self.params.max_delay)
                 if delta:
                     assert self.grid is not None
                     pts = [self.grid.vertex(lb) for lb in delta]

@@ -54,32 +54,38 @@ class RobotMap:
 class PeerLedger:
     """What one peer is known to hold, so a fragment carries only what it may lack.
 
-    Each message resends every change since the last one the peer acknowledged, so a lost
-    message costs nothing but a resend; `known` holds what the peer told us itself.
+    A message carries the map changes never sent to this peer, plus those of earlier messages
+    the peer has not acknowledged within `patience` steps (lost, as far as we can tell): each
+    change crosses a link about once, instead of once a step until the ack is back, and a
+    lost message still costs nothing but a resend. `known` holds what the peer told us itself.
     """
 
     known: dict[Label, int] = field(default_factory=dict)
-    acked: int = 0                                  # log index the peer confirmed
-    sent: dict[int, int] = field(default_factory=dict)  # seq -> log index it covered
+    sent_upto: int = 0                              # log entries before this were sent once
+    pending: dict[int, list[tuple[int, int]]] = field(default_factory=dict)  # seq -> log ranges
     stage: int = 0                                  # peer's stage, from its last message
     origin: int = 0                                 # peer's grid origin, ditto
     last_seq: int = -1                              # seq of the newest message from the peer
 
-    def delta(self, robot_map: RobotMap) -> dict[Label, int]:
+    def outgoing(self, robot_map: RobotMap, seq: int, patience: int) -> dict[Label, int]:
+        """The fragment for message `seq`, recorded as in flight until acknowledged."""
+        log = robot_map.log
+        ranges = [(self.sent_upto, len(log))] if len(log) > self.sent_upto else []
+        for s in [s for s in self.pending if seq - s >= patience]:
+            ranges += self.pending.pop(s)
+        self.sent_upto = len(log)
         out: dict[Label, int] = {}
-        for label, state in robot_map.log[self.acked:]:
-            if robot_map.states[label] == state and self.known.get(label, 0) < state:
-                out[label] = state
+        states, known = robot_map.states, self.known
+        for lo, hi in ranges:
+            for label, state in log[lo:hi]:
+                if states[label] == state and known.get(label, 0) < state:
+                    out[label] = state
+        if ranges:
+            self.pending[seq] = ranges
         return out
 
-    def record_sent(self, seq: int, robot_map: RobotMap) -> None:
-        self.sent[seq] = len(robot_map.log)
-
     def acknowledge(self, seq: int) -> None:
-        if seq in self.sent:
-            self.acked = max(self.acked, self.sent[seq])
-        for s in [s for s in self.sent if s <= seq]:
-            del self.sent[s]
+        self.pending.pop(seq, None)
 
     def learn(self, entries: Iterable[tuple[Label, int]]) -> None:
         for label, state in entries:

@@ -39,6 +39,7 @@ COVER_TOL = 1e-2  # a robot within this many sides of a vertex of T^ has visited
 SLACK = 1e-3
 AGREED = 1e-4  # grids (radians, sides) this close are one grid for scoring
 MAX_ROBOTS = 200
+SENSE_CACHE = 4096  # positions remembered per robot: bounds memory on 20,000-vertex maps
 
 
 @dataclass(frozen=True)
@@ -225,6 +226,12 @@ class World:
         self.first_visits: dict[int, int] = {i: 0 for i in self.robot_ids}
         self._pending_visits: list[tuple[int, XY]] = []
         self._stopped_run = 0
+        # Caches, all exact: a step asks for each robot's neighbours twice (observation,
+        # relay); a robot on an agreed grid senses the same few vertices from the same
+        # position again and again; the same segment is checked against W again and again.
+        self._radio_graph: dict[int, list[Neighbour]] | None = None
+        self._sensed: dict[int, tuple[tuple[float, float, float, float, float], dict]] = {}
+        self._segment_ok: dict[tuple[XY, XY], bool] = {}
         self.done = False
         self.end_reason = ""
 
@@ -238,19 +245,39 @@ class World:
         return Grid(f.angle_to_world(g.theta), qx, qy, g.side)
 
     def neighbours_of(self, i: int) -> list[Neighbour]:
-        p = self.positions[i]
-        f = self.frames[i]
-        out = []
-        for j in sorted(self.live):
-            if j == i:
-                continue
+        if self._radio_graph is None:
+            self._radio_graph = self._build_radio_graph()
+        return list(self._radio_graph.get(i, []))
+
+    def _build_radio_graph(self) -> dict[int, list[Neighbour]]:
+        """Every live robot's neighbours within rc, in id order: O(n) expected, not O(n^2),
+        by bucketing positions into square cells of side rc (a pair within rc is in the
+        same or an adjacent cell)."""
+        rc = self.wmap.comm_range
+        reach = rc * (1 + 1e-12)
+        cell = reach if reach > 0 else 1.0
+        buckets: dict[tuple[int, int], list[int]] = {}
+        live = sorted(self.live)
+        for j in live:
             q = self.positions[j]
-            d = math.hypot(q[0] - p[0], q[1] - p[1])
-            if d <= self.wmap.comm_range * (1 + 1e-12):
-                valid = d > 1e-9 * self.wmap.side
-                bearing = math.atan2(q[1] - p[1], q[0] - p[0]) if valid else 0.0
-                b = f.angle_from_world(bearing)
-                out.append(Neighbour(j, d, (b + math.pi) % (2 * math.pi) - math.pi, valid))
+            buckets.setdefault((math.floor(q[0] / cell), math.floor(q[1] / cell)), []).append(j)
+        out: dict[int, list[Neighbour]] = {}
+        for i in live:
+            p = self.positions[i]
+            f = self.frames[i]
+            cx, cy = math.floor(p[0] / cell), math.floor(p[1] / cell)
+            near = sorted(j for dx in (-1, 0, 1) for dy in (-1, 0, 1)
+                          for j in buckets.get((cx + dx, cy + dy), ()) if j != i)
+            found = []
+            for j in near:
+                q = self.positions[j]
+                d = math.hypot(q[0] - p[0], q[1] - p[1])
+                if d <= reach:
+                    valid = d > 1e-9 * self.wmap.side
+                    bearing = math.atan2(q[1] - p[1], q[0] - p[0]) if valid else 0.0
+                    b = f.angle_from_world(bearing)
+                    found.append(Neighbour(j, d, (b + math.pi) % (2 * math.pi) - math.pi, valid))
+            out[i] = found
         return out
 
     def sense(self, i: int) -> list[SensedVertex]:
@@ -259,6 +286,18 @@ class World:
         if g is None:
             return []
         p = self.positions[i]
+        key = (g.theta, g.qx, g.qy, p[0], p[1])
+        grid_key, seen = self._sensed.get(i, (None, {}))
+        if grid_key != key[:3]:
+            seen = {}                    # another grid: what was sensed on the old one is void
+            self._sensed[i] = (key[:3], seen)
+        if key not in seen:
+            if len(seen) >= SENSE_CACHE:
+                seen.clear()
+            seen[key] = tuple(self._sense_fresh(i, g, p))
+        return list(seen[key])
+
+    def _sense_fresh(self, i: int, g: Grid, p: XY) -> list[SensedVertex]:
         reach = max(self.wmap.sensing_range, self.wmap.side) + SLACK * self.wmap.side
         labels = list(g.labels_within(p, reach))
         if not labels:
@@ -302,6 +341,7 @@ class World:
         self._relay(replies)
         for i in sorted(self.live):
             self._apply(i, replies[i])
+        self._radio_graph = None          # robots moved
         self.k += 1
         self._score()
 
@@ -337,7 +377,7 @@ class World:
         d = math.hypot(t[0] - p[0], t[1] - p[1])
         ok = (
             1e-12 < d <= max(self.wmap.sensing_range, self.wmap.side) + SLACK * self.wmap.side
-            and self.wmap.free.covers(LineString([p, t]))
+            and self._segment_in_w(p, t)
         )
         if ok:
             self.positions[i] = t
@@ -346,6 +386,15 @@ class World:
         self.trajectory[i].append(self.positions[i])
         if status.stage == SEARCH:
             self._pending_visits.append((i, self.positions[i]))
+
+    def _segment_in_w(self, p: XY, t: XY) -> bool:
+        key = (p, t)
+        ok = self._segment_ok.get(key)
+        if ok is None:
+            if len(self._segment_ok) > 1_000_000:
+                self._segment_ok.clear()
+            ok = self._segment_ok[key] = bool(self.wmap.free.covers(LineString([p, t])))
+        return ok
 
     def _score(self) -> None:
         if self.consensus_steps is None and self._agreed():
@@ -405,12 +454,14 @@ class World:
     def mark_lost(self, i: int) -> None:
         if i in self.live:
             self.live.discard(i)
+            self._radio_graph = None
             self.lost_at[i] = self.k
             self.events.setdefault(self.k + 1, []).append(f"robot {i} lost")
 
     def rejoin(self, i: int) -> None:
         if i in self.lost_at:
             self.live.add(i)
+            self._radio_graph = None
             del self.lost_at[i]
             self.events.setdefault(self.k + 1, []).append(f"robot {i} rejoined")
 
