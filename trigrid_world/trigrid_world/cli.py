@@ -503,6 +503,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--engine", choices=["direct", "ros"], default="direct",
                     help="direct (default) or ros (each run with in-process ROS nodes)")
     sw.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
+    sw.add_argument("--cluster", metavar="ADDRESS",
+                    help="run on a Dask distributed cluster instead of local processes: the "
+                    "scheduler's address, e.g. tcp://10.0.0.5:8786 (see README)")
     sw.add_argument("--params-file", help="YAML of other run parameters")
     sw.add_argument("--out", default="runs/sweep", help="directory for sweep.csv and sweep.png")
     sw.add_argument("--quiet", action="store_true")
@@ -552,7 +555,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     t0 = time.monotonic()
     try:
         rows = sweep(base, counts, args.trials, out, args.engine, args.jobs or default_jobs(),
-                     args.first_seed, args.quiet, policies)
+                     args.first_seed, args.quiet, policies, args.cluster)
     except SweepError as exc:
         raise UsageError(str(exc)) from None
     png = sweep_figure(rows, out / "sweep.png",

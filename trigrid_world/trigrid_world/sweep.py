@@ -3,7 +3,8 @@
 Rows go to sweep.csv as they finish, keyed by (policy, robots, seed), so an interrupted sweep
 resumes where it stopped and a rerun with more policies, counts or seeds runs only the new
 rows. Every policy gets the same seeds, so they are compared on the same starts. Runs are
-spread over worker processes.
+spread over worker processes, or over the workers of a Dask distributed cluster
+(`--cluster ADDRESS`).
 """
 
 from __future__ import annotations
@@ -54,6 +55,18 @@ def one_run(params: RunParams, engine: str) -> dict:
             **{k: s.get(k) for k in COLUMNS[3:]}}
 
 
+def run_shipped(task: tuple[RunParams, str | None], engine: str) -> dict:
+    """one_run on a cluster worker, which may not see this machine's files: the map travels
+    as its YAML text and is written to a temporary file there."""
+    params, map_text = task
+    if map_text is None:
+        return one_run(params, engine)
+    with tempfile.TemporaryDirectory(prefix="trigrid-map-") as tmp:
+        path = Path(tmp) / Path(params.map).name
+        path.write_text(map_text)
+        return one_run(replace(params, map=str(path)), engine)
+
+
 def key(row: dict) -> Key:
     return (str(row["policy"]), int(row["robots"]), int(row["seed"]))
 
@@ -99,6 +112,47 @@ def run_pool(fn: Callable[[Any], dict], args: list, jobs: int, total: int, skipp
         sys.stderr.write("\n")
 
 
+def connect(address: str, timeout: float = 15.0) -> Any:
+    """A client of the Dask distributed scheduler at `address`, with at least one worker."""
+    try:
+        from distributed import Client
+    except ImportError:  # pragma: no cover - distributed is in requirements.txt
+        raise SweepError("--cluster needs the distributed package: pip install distributed"
+                         ) from None
+    try:
+        client = Client(address, timeout=f"{timeout}s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise SweepError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+    try:
+        client.wait_for_workers(1, timeout=2 * timeout)
+    except TimeoutError:
+        client.close()
+        raise SweepError(f"the Dask scheduler at {address} has no workers: start some with "
+                         f"`dask worker {address}` where trigrid is installed") from None
+    return client
+
+
+def run_cluster(fn: Callable[[Any], dict], args: list, client: Any, total: int,
+                skipped: int, quiet: bool, every: float = 5.0) -> Iterator[dict]:
+    """run_pool's rows, computed by the workers of a Dask distributed cluster (`dask
+    scheduler` and `dask worker`, here or on other machines) instead of local processes."""
+    from distributed import as_completed
+
+    started, shown, finished = time.monotonic(), 0.0, skipped
+    tty = sys.stderr.isatty()
+    for fut in as_completed(client.map(fn, args, pure=False)):
+        finished += 1
+        yield fut.result()
+        now = time.monotonic()
+        if not quiet and (tty or now - shown > every or finished == total):
+            shown = now
+            line = progress_bar(finished, total, started, skipped)
+            sys.stderr.write(line if tty else line.lstrip("\r") + "\n")
+            sys.stderr.flush()
+    if not quiet and tty:
+        sys.stderr.write("\n")
+
+
 def read_rows(csv_path: Path, columns: list[str] = COLUMNS) -> list[dict]:
     """The rows a resumable CSV already holds; one with other columns (an older trigrid's)
     is refused, since its rows cannot be resumed."""
@@ -115,8 +169,10 @@ def read_rows(csv_path: Path, columns: list[str] = COLUMNS) -> list[dict]:
 
 def sweep(base: RunParams, robot_counts: list[int], trials: int, out: Path, engine: str,
           jobs: int, first_seed: int = 0, quiet: bool = False,
-          policies: list[str] | None = None) -> list[dict]:
-    """Run every (policy, robots, seed) not yet in out/sweep.csv; return the asked-for rows."""
+          policies: list[str] | None = None, cluster: str | None = None) -> list[dict]:
+    """Run every (policy, robots, seed) not yet in out/sweep.csv; return the asked-for rows.
+
+    With `cluster` (a Dask scheduler address) the runs go to that cluster's workers."""
     policies = policies or [base.policy]
     if not robot_counts or min(robot_counts) < 1:
         raise SweepError("--robots needs a list of positive counts, e.g. 1,2,3,4")
@@ -131,6 +187,7 @@ def sweep(base: RunParams, robot_counts: list[int], trials: int, out: Path, engi
     if meta_path.exists() and json.loads(meta_path.read_text()) != meta:
         raise SweepError(f"{out} holds a sweep with other parameters (see {meta_path}): "
                          "choose another --out")
+    client = connect(cluster) if cluster else None   # before anything is written
     out.mkdir(parents=True, exist_ok=True)
     meta_path.write_text(json.dumps(meta, indent=2))
     done = {key(r) for r in rows}
@@ -139,15 +196,25 @@ def sweep(base: RunParams, robot_counts: list[int], trials: int, out: Path, engi
     todo = [t for t in tasks if t not in done]
     new_file = not csv_path.exists() or csv_path.stat().st_size == 0
     runs = [replace(base, policy=p, robots=n, seed=s) for p, n, s in todo]
-    with csv_path.open("a", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=COLUMNS)
-        if new_file:
-            writer.writeheader()
-        for row in run_pool(partial(one_run, engine=engine), runs, jobs, len(tasks),
-                            len(tasks) - len(todo), quiet):
-            writer.writerow(row)
-            fh.flush()
-            rows.append({k: "" if v is None else str(v) for k, v in row.items()})
+    if client is not None:
+        map_text = Path(base.map).read_text() if Path(base.map).is_file() else None
+        rows_in = run_cluster(partial(run_shipped, engine=engine), [(r, map_text) for r in runs],
+                              client, len(tasks), len(tasks) - len(todo), quiet)
+    else:
+        rows_in = run_pool(partial(one_run, engine=engine), runs, jobs, len(tasks),
+                           len(tasks) - len(todo), quiet)
+    try:
+        with csv_path.open("a", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=COLUMNS)
+            if new_file:
+                writer.writeheader()
+            for row in rows_in:
+                writer.writerow(row)
+                fh.flush()
+                rows.append({k: "" if v is None else str(v) for k, v in row.items()})
+    finally:
+        if client is not None:
+            client.close()
     wanted = set(tasks)
     return [r for r in rows if key(r) in wanted]
 
