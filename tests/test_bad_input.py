@@ -376,21 +376,45 @@ def test_property_any_text_is_a_map_or_a_map_error(text):
         assert "\n" not in str(exc)
 
 
+BREAKS = {  # one parameter made invalid, the others drawn valid: every case must be refused
+    "robots": st.sampled_from([0, -1, -5, 201, 400]),
+    "rs": st.sampled_from([0.0, -0.5, -2.0, float("nan")]),
+    "rc": st.floats(0.0, 0.99),          # times sqrt(3) * rs: below the paper's bound
+    "side": st.sampled_from([0.0, -1.0, float("nan")]),
+    "loss": st.sampled_from([1.0, 1.5, -0.1, 2.0]),
+}
+
+
 @settings(max_examples=60, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(robots=st.integers(-5, 400), rs=st.floats(-2, 3), rc=st.floats(-2, 5),
-       side=st.floats(-1, 3), loss=st.floats(-1, 2))
-def test_property_parameters_are_validated_before_anything_runs(tmp_path_factory, capsys,
-                                                                robots, rs, rc, side, loss):
-    valid = (1 <= robots <= 24 and rs > 0 and side > 0.15 and rc >= math.sqrt(3) * rs
-             and 0 <= loss < 1)
-    if valid:
-        return  # only invalid combinations here; valid runs are tested elsewhere
+@given(broken=st.sampled_from(sorted(BREAKS)), data=st.data(),
+       robots=st.integers(1, 6), rs=st.floats(0.6, 1.2), rc_factor=st.floats(1.0, 2.0),
+       side=st.floats(0.8, 1.2), loss=st.floats(0.0, 0.5))
+def test_property_parameters_are_validated_before_anything_runs(
+        tmp_path_factory, capsys, broken, data, robots, rs, rc_factor, side, loss):
+    value = data.draw(BREAKS[broken])
+    rc = (value if broken == "rc" else rc_factor) * math.sqrt(3) * rs * (1 + 1e-9)
+    vals = {"robots": robots, "rs": rs, "side": side, "loss": loss} | (
+        {broken: value} if broken != "rc" else {})
     d = tmp_path_factory.mktemp("p")
     code, err = run_cli(["run", "--engine", "direct", "--out", str(d / "o"), "--map",
+                         "corridors", "--robots", str(vals["robots"]), "--sensing-range",
+                         str(vals["rs"]), "--comm-range", str(rc), "--side", str(vals["side"]),
+                         "--message-loss", str(vals["loss"]), "--max-steps", "1", "--quiet",
+                         "--no-plot"], capsys)
+    assert_clean_failure(code, err, d / "o")
+
+
+@pytest.mark.parametrize("robots,rs,side,rc_factor,loss", [
+    (1, 0.6, 1.2, 1.0, 0.0), (6, 1.2, 0.8, 2.0, 0.5), (6, 0.6, 0.8, 1.0, 0.5),
+    (1, 1.2, 1.2, 2.0, 0.0)])
+def test_the_valid_corners_of_that_property_run(tmp_path, capsys, robots, rs, side, rc_factor,
+                                                loss):
+    """The property above breaks one parameter of these ranges; unbroken, they run."""
+    rc = rc_factor * math.sqrt(3) * rs * (1 + 1e-9)
+    code, err = run_cli(["run", "--engine", "direct", "--out", str(tmp_path / "o"), "--map",
                          "corridors", "--robots", str(robots), "--sensing-range", str(rs),
                          "--comm-range", str(rc), "--side", str(side), "--message-loss",
                          str(loss), "--max-steps", "1", "--quiet", "--no-plot"], capsys)
-    if code != 2 and (d / "o" / "summary.json").exists():
-        return  # a combination that is valid after all (e.g. many robots on a fine grid)
-    assert_clean_failure(code, err, d / "o")
+    assert code in (0, 1), err
+    assert (tmp_path / "o" / "summary.json").exists()

@@ -1,4 +1,3 @@
-import math
 
 import pytest
 
@@ -48,6 +47,12 @@ def test_theorem_3_1_consensus_on_one_grid_from_private_frames(seed, robots):
         g = world._world_grid(i)
         assert heading_difference(g.theta, ref.theta) < 1e-4
         assert ref.offset_from_vertex(g.q) < 1e-4
-        # each robot stands on a vertex of the common grid
-        assert ref.offset_from_vertex(world.positions[i]) < 1e-2 or not world.moved[i]
-    assert math.isfinite(world.grid_spread())
+    assert world.grid_spread() < 1e-4
+    # a robot whose last stage-1 step was refused stands off the grid; its first stage-2 step
+    # puts it on a vertex of the common grid, and then every robot stands on one (eq. 2)
+    off = [i for i in world.robot_ids if ref.offset_from_vertex(world.positions[i]) >= 1e-2]
+    assert all(not world.moved[i] for i in off)
+    world.advance({i: bots[i].step(world.observation(i), world.inbox(i))
+                   for i in sorted(world.live)})
+    for i in world.robot_ids:
+        assert ref.offset_from_vertex(world.positions[i]) < 1e-2

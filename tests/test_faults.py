@@ -84,6 +84,7 @@ def test_a_restarted_robot_rejoins(tmp_path):
     deadline = time.monotonic() + 30
     while "marked lost" not in log.read_text() and time.monotonic() < deadline:
         time.sleep(0.05)
+    assert "marked lost" in log.read_text(), "the world never noticed the killed robot"
     back = subprocess.Popen(agent_command(out / "params.yaml", 2), env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:

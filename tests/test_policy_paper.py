@@ -42,8 +42,15 @@ def test_eq_5_stops_when_nothing_unvisited_is_known():
 
 
 def test_draw_does_not_depend_on_candidate_order():
-    m = RobotMap()
-    cands = [(1, 0), (0, 1), (-1, 1)]
-    a = [choose_next(cands, m, np.random.default_rng(5)) for _ in range(1)]
-    b = [choose_next(list(reversed(cands)), m, np.random.default_rng(5)) for _ in range(1)]
-    assert a == b
+    cands = [(1, 0), (0, 1), (-1, 1), (-1, 0)]
+    for seed in range(50):                 # unvisited ones and, with (9, 9), visited ones
+        for marks in ([], [(0, 1), (-1, 1), (-1, 0)]):
+            mm = RobotMap()
+            for c in [(1, 0), *marks]:
+                mm.mark(c, VISITED)
+            mm.mark((9, 9), OPEN)
+            ra, rb = np.random.default_rng(seed), np.random.default_rng(seed)
+            a = [choose_next(cands, mm, ra) for _ in range(20)]
+            b = [choose_next(list(reversed(cands)), mm, rb) for _ in range(20)]
+            assert a == b
+            assert len(set(a)) > 1          # it is a draw, not a fixed pick

@@ -1,0 +1,85 @@
+"""Every core <-> ROS message conversion is lossless, through the serializer too, and the core's
+constants are the .msg files' constants."""
+
+from __future__ import annotations
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from rclpy.serialization import deserialize_message, serialize_message
+
+import trigrid_msgs.msg as tm
+from trigrid_agent import convert, messages
+from trigrid_agent.messages import (
+    MapFragment,
+    MoveCommand,
+    Neighbour,
+    Observation,
+    RadioMessage,
+    RobotStatus,
+    SensedVertex,
+)
+
+u32 = st.integers(0, 2**32 - 1)
+f64 = st.floats(allow_nan=False, allow_infinity=False, width=64)
+states = st.sampled_from([messages.BLOCKED, messages.OPEN, messages.VISITED])
+stages = st.sampled_from([messages.CONSENSUS, messages.SEARCH])
+
+neighbour = st.builds(Neighbour, u32, f64, f64, st.booleans())
+sensed = st.builds(SensedVertex, f64, f64, st.booleans(), st.booleans())
+observation = st.builds(Observation, u32, u32, f64, f64, st.booleans(),
+                        st.lists(neighbour, max_size=4).map(tuple),
+                        st.lists(sensed, max_size=6).map(tuple), st.booleans())
+fragment = st.integers(0, 5).flatmap(lambda n: st.builds(
+    MapFragment, st.lists(f64, min_size=n, max_size=n).map(tuple),
+    st.lists(f64, min_size=n, max_size=n).map(tuple),
+    st.lists(states, min_size=n, max_size=n).map(tuple)))
+radio = st.builds(RadioMessage, u32, u32, u32, st.integers(-1, 2**40), stages, u32, f64, f64,
+                  f64, fragment, st.none() | st.tuples(f64, f64))
+move = st.builds(MoveCommand, u32, u32, f64, f64, f64, f64, f64)
+status = st.builds(RobotStatus, u32, u32, stages, st.booleans(), f64, f64, f64, f64, f64, u32,
+                   u32, u32, u32, st.sampled_from(["paper", "split", ""]))
+
+
+def through_the_wire(msg):
+    """What a subscriber gets: the message serialized and deserialized as DDS would."""
+    return deserialize_message(serialize_message(msg), type(msg))
+
+
+@settings(max_examples=150, deadline=None)
+@given(observation)
+def test_observation_round_trip(o):
+    assert convert.observation_from_msg(through_the_wire(convert.observation_to_msg(o))) == o
+
+
+@settings(max_examples=150, deadline=None)
+@given(radio)
+def test_radio_message_round_trip(r):
+    assert convert.radio_from_msg(through_the_wire(convert.radio_to_msg(r))) == r
+
+
+@settings(max_examples=60, deadline=None)
+@given(u32, u32, st.lists(radio, max_size=4))
+def test_radio_batch_round_trip(step, robot_id, batch):
+    msg = through_the_wire(convert.batch_to_msg(step, robot_id, batch))
+    assert (msg.step, msg.robot_id) == (step, robot_id)
+    assert convert.batch_from_msg(msg) == batch
+
+
+@settings(max_examples=150, deadline=None)
+@given(move)
+def test_move_command_round_trip(c):
+    assert convert.move_from_msg(through_the_wire(convert.move_to_msg(c))) == c
+
+
+@settings(max_examples=150, deadline=None)
+@given(status)
+def test_robot_status_round_trip(s):
+    assert convert.status_from_msg(through_the_wire(convert.status_to_msg(s))) == s
+
+
+def test_the_core_constants_are_the_msg_constants():
+    assert (messages.BLOCKED, messages.OPEN, messages.VISITED) == (
+        tm.MapEntry.BLOCKED, tm.MapEntry.OPEN, tm.MapEntry.VISITED)
+    assert (messages.CONSENSUS, messages.SEARCH) == (tm.RobotState.CONSENSUS,
+                                                     tm.RobotState.SEARCH)
+    assert messages.BLOCKED < messages.OPEN < messages.VISITED   # merging takes the maximum
