@@ -1,0 +1,61 @@
+"""bench/perf.py on a small scale: its maps hold what they promise, and what it writes is what
+it measured (the direct engine's figures match a run made here)."""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import json
+import subprocess
+import sys
+
+import pytest
+
+from conftest import ROOT
+from trigrid_world import engine
+from trigrid_world.params import RunParams
+
+
+@pytest.fixture(scope="module")
+def perf():
+    spec = importlib.util.spec_from_file_location("bench_perf", ROOT / "bench" / "perf.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_scaled_offices_hold_about_the_asked_vertices(perf, tmp_path):
+    for want in (650, 2000):
+        path = perf.office_of_size(want, tmp_path)
+        got = engine.run(RunParams(map=str(path), robots=2, seed=0, max_steps=40)).summary()
+        assert abs(got["vertices"] - want) / want < 0.1, got["vertices"]
+
+
+def test_perf_writes_the_table_csv_json_and_pictures(perf, tmp_path):
+    out = tmp_path / "perf"
+    r = subprocess.run([sys.executable, str(ROOT / "bench" / "perf.py"), "--out", str(out),
+                        "--robots", "1,3", "--sizes", "650", "--ros", "", "--repeats", "2",
+                        "--steps", "30"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader((out / "perf.csv").open()))
+    assert [(x["part"], x["robots"], x["seed"]) for x in rows] == [
+        ("direct", "1", "0"), ("direct", "1", "1"), ("direct", "3", "0"), ("direct", "3", "1"),
+        ("direct_map", "12", "0"), ("direct_map", "12", "1")]
+    for x in rows:
+        assert int(x["steps"]) == 30 and float(x["ms_per_step"]) > 0
+        robots_per_step = int(x["robots"])
+        rate = float(x["robot_steps_per_s"])
+        assert rate == pytest.approx(robots_per_step * 1000 / float(x["ms_per_step"]), rel=1e-6)
+    # the radio bytes are the direct engine's own figure for that run
+    d3 = next(x for x in rows if x["part"] == "direct" and x["robots"] == "3"
+              and x["seed"] == "1")
+    path = perf.office_of_size(2000, tmp_path)
+    s = engine.run(RunParams(map=str(path), robots=3, seed=1, max_steps=30)).summary()
+    assert float(d3["radio_bytes_per_robot_step"]) == s["radio_bytes_per_robot_step"]
+    assert int(d3["vertices"]) == s["vertices"]
+    medians = json.loads((out / "perf.json").read_text())["medians"]
+    assert set(medians) == {"direct/1", "direct/3", "direct_map/650"}
+    assert medians["direct_map/650"]["robots"] == 12
+    assert (out / "perf_robots.png").stat().st_size > 5000
+    assert (out / "perf_map.png").stat().st_size > 5000
+    assert "direct" in r.stdout and "robot-steps/s" in r.stdout
