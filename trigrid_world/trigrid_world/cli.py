@@ -169,8 +169,9 @@ def check_out_dir(out: Path) -> None:
                          "choose another --out or remove it")
 
 
-def validate(params: RunParams) -> RunParams:
-    """Build the world once to surface every input problem before anything starts."""
+def validate(params: RunParams, announce: bool = False) -> RunParams:
+    """Build the world once to surface every input problem before anything starts; with
+    `announce`, say how big the search will be before it starts."""
     from .world import World
 
     wmap = params.world_map()
@@ -179,6 +180,9 @@ def validate(params: RunParams) -> RunParams:
     World(wmap, resolved.world_config())
     if Path(params.map).is_file():
         resolved = replace(resolved, map=str(Path(params.map).resolve()))
+    if announce:
+        print(f"map {wmap.name}: W {wmap.free.area:.1f} m^2, about {vertex_estimate(wmap):,} "
+              f"grid vertices of side {wmap.side:g} m", file=sys.stderr, flush=True)
     return resolved
 
 
@@ -186,7 +190,10 @@ def validate(params: RunParams) -> RunParams:
 def cmd_run(args: argparse.Namespace) -> int:
     if not 0.05 <= args.step_timeout <= 3600:
         raise UsageError(f"--step-timeout must be between 0.05 and 3600 s, got {args.step_timeout}")
-    params = validate(params_from_args(args))
+    params = params_from_args(args)
+    if args.out:
+        check_out_dir(Path(args.out))      # before the map's size is announced: one line
+    params = validate(params, announce=not args.quiet)
     out = Path(args.out) if args.out else default_out(params)
     check_out_dir(out)
     progress = ProgressLine(args.quiet)
@@ -491,6 +498,12 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--out", required=True, help="new bag directory")
     rec.set_defaults(func=cmd_recover)
 
+    mp = sub.add_parser("map", help="look at a map: W, its grid and the image it came from")
+    mp.add_argument("action", choices=["show"], help="show: draw the map to a PNG")
+    mp.add_argument("map", help="map file (trigrid or nav2 map_server YAML) or embedded map")
+    mp.add_argument("--out", help="PNG to write (default <map name>_map.png here)")
+    mp.add_argument("--side", type=float, help="grid side r (default: the map's)")
+    mp.set_defaults(func=cmd_map)
     sw = sub.add_parser("sweep", help="search duration vs number of robots (Fig. 4)",
                         description="Run --trials seeds for each robot count; resumable.")
     sw.add_argument("--map", help="map file or embedded map (default paper_like)")
@@ -511,6 +524,34 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--quiet", action="store_true")
     sw.set_defaults(func=cmd_sweep)
     return parser
+
+
+def cmd_map(args: argparse.Namespace) -> int:
+    import yaml
+
+    from . import occupancy
+    from .mapfile import load, resolve
+    from .plots import map_figure
+
+    wmap = load(args.map)
+    if args.side is not None:
+        wmap = wmap.with_params(side=args.side)
+    text, origin = resolve(args.map)
+    data = yaml.safe_load(text)
+    image: dict = {}
+    if occupancy.is_nav2(data):
+        values, res, pose = occupancy.read_nav2(data, origin)
+        image = {"occupancy_values": values, "resolution": res, "pose": pose}
+    out = Path(args.out) if args.out else Path(f"{wmap.name}_map.png")
+    map_figure(wmap, out, **image)
+    print(f"map {wmap.name}: W {wmap.free.area:.1f} m^2, about {vertex_estimate(wmap):,} grid "
+          f"vertices of side {wmap.side:g} m; wrote {out}")
+    return 0
+
+
+def vertex_estimate(wmap) -> int:
+    """Grid vertices W holds, by area: one per sqrt(3)/2 r^2."""
+    return round(wmap.free.area / (3 ** 0.5 / 2 * wmap.side ** 2))
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:

@@ -19,9 +19,12 @@ from shapely.validation import explain_validity
 
 from trigrid_agent.grid import Point as XY
 
+from . import occupancy
+
 DEFAULT_MAP = "paper_like"
 SQRT3 = math.sqrt(3.0)
 MAX_VERTICES = 200_000   # grid vertices a map may hold
+MIN_VERTICES = 10        # and at least: fewer is no search
 MAX_COORDINATE = 1e6     # metres
 MAX_SENSING_SIDES = 20   # sensing cost grows with (rs / side) ** 2
 
@@ -148,6 +151,7 @@ def check_grid_fits(free: Polygon, side: float) -> None:
     if cells > MAX_VERTICES:
         raise MapError(f"the map holds about {cells:,.0f} grid vertices (at most "
                        f"{MAX_VERTICES:,}): use a larger grid side or a smaller region")
+
     # The triangular grid's covering radius is side/sqrt(3): a disk that large holds a vertex
     # of every grid of that side, a smaller free space may hold none.
     need = side / SQRT3
@@ -156,6 +160,15 @@ def check_grid_fits(free: Polygon, side: float) -> None:
         raise MapError(f"the free space is too narrow for a grid of side {side:g}: it must hold "
                        f"a disk of radius side/sqrt(3) = {need:.3g} m (its widest is "
                        f"{have:.3g} m); use a smaller grid side")
+
+
+def check_enough_vertices(wmap: WorldMap) -> None:
+    """A run needs at least MIN_VERTICES vertices of its grid; checked once the grid side
+    is final (the options may override the map's)."""
+    cells = wmap.free.area / (SQRT3 / 2.0 * wmap.side * wmap.side)
+    if cells < MIN_VERTICES:
+        raise MapError(f"the map holds about {cells:.0f} grid vertices of side {wmap.side:g} "
+                       f"(at least {MIN_VERTICES}): use a smaller grid side")
 
 
 def parse(text: str, origin: str = "<map>") -> WorldMap:
@@ -169,6 +182,12 @@ def parse(text: str, origin: str = "<map>") -> WorldMap:
         raise MapError(f"map {origin} is empty: it needs boundary, obstacles, grid and robots")
     if not isinstance(data, dict):
         raise MapError(f"map {origin} must be a YAML mapping of boundary, obstacles, grid, robots")
+    if occupancy.is_nav2(data):
+        try:
+            converted = occupancy.nav2_to_map_yaml(data, origin)
+        except occupancy.OccupancyError as exc:
+            raise MapError(str(exc)) from None
+        return parse(converted, origin)
     unknown = set(data) - {"name", "boundary", "obstacles", "grid", "robots", "start"}
     if unknown:
         raise MapError(f"map {origin} has unknown keys {sorted(unknown)}")

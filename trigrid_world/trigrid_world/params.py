@@ -10,7 +10,7 @@ from typing import Any
 from trigrid_agent import policy as policies
 from trigrid_agent.robot import RobotParams
 
-from .mapfile import MapError, WorldMap, load
+from .mapfile import MapError, WorldMap, check_enough_vertices, load
 from .world import WorldConfig
 
 
@@ -64,10 +64,11 @@ class RunParams:
         return cls(**out)
 
     def world_map(self) -> WorldMap:
-        wmap = load(self.map)
-        return wmap.with_params(
+        wmap = load(self.map).with_params(
             self.side or None, self.sensing_range or None, self.comm_range or None
         )
+        check_enough_vertices(wmap)
+        return wmap
 
     def world_config(self) -> WorldConfig:
         return WorldConfig(

@@ -280,3 +280,47 @@ def sweep_figure(rows: list[dict], path: Path, title: str) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def map_figure(wmap: WorldMap, path: Path, occupancy_values: np.ndarray | None = None,
+               resolution: float = 0.0, pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
+               ) -> Path:
+    """W as trigrid searches it, over the occupancy image it came from (if any), with the
+    vertices of one grid of the map's side: what a run on this map will cover."""
+    fig, ax = plt.subplots(figsize=(9, 7))
+    if occupancy_values is not None:
+        h, w = occupancy_values.shape
+        shade = np.where(occupancy_values == 0, 1.0,
+                         np.where(occupancy_values < 0, 0.75, 1.0 - occupancy_values / 100.0))
+        ox, oy, _ = pose
+        ax.imshow(shade[::-1], cmap="gray", vmin=0, vmax=1, origin="upper", zorder=0,
+                  extent=(ox, ox + w * resolution, oy, oy + h * resolution),
+                  interpolation="nearest")
+    from shapely.geometry import Point
+
+    for ring in [wmap.free.exterior, *wmap.free.interiors]:
+        x, y = ring.xy
+        ax.plot(x, y, color="tab:red", lw=0.9, zorder=3)
+    minx, miny, _, _ = wmap.free.bounds
+    grid = Grid(0.0, minx, miny, wmap.side)
+    cx, cy = wmap.free.representative_point().coords[0]
+    start = grid.label((cx, cy))
+    labels = {start}
+    todo = [start]
+    while todo:                              # the vertices joined to W's interior point
+        u = todo.pop()
+        for v in neighbours(u):
+            if v not in labels and wmap.free.covers(Point(grid.vertex(v))):
+                labels.add(v)
+                todo.append(v)
+    pts = np.array([grid.vertex(lb) for lb in labels])
+    ax.scatter(pts[:, 0], pts[:, 1], s=3, color="tab:blue", zorder=4)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"{wmap.name}: W (red) and about {len(pts)} vertices of a grid of side "
+                 f"{wmap.side:g} m (blue)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
