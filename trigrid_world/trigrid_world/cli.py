@@ -9,8 +9,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import signal
 import sys
+import tempfile
 import threading
 import time
 from dataclasses import fields, replace
@@ -23,6 +25,7 @@ from trigrid_agent.policy import POLICIES
 from trigrid_agent.policy import check as check_policy
 from trigrid_agent.signals import StopSignal
 
+from . import map_topic
 from .mapfile import MapError, embedded_maps
 from .params import RunParams
 
@@ -190,12 +193,24 @@ def validate(params: RunParams, announce: bool = False) -> RunParams:
 def cmd_run(args: argparse.Namespace) -> int:
     if not 0.05 <= args.step_timeout <= 3600:
         raise UsageError(f"--step-timeout must be between 0.05 and 3600 s, got {args.step_timeout}")
+    if not 0.1 <= args.map_timeout <= 3600:
+        raise UsageError(f"--map-timeout must be between 0.1 and 3600 s, got {args.map_timeout}")
     params = params_from_args(args)
     if args.out:
         check_out_dir(Path(args.out))      # before the map's size is announced: one line
-    params = validate(params, announce=not args.quiet)
-    out = Path(args.out) if args.out else default_out(params)
-    check_out_dir(out)
+    with tempfile.TemporaryDirectory(prefix="trigrid-map-") as tmp:
+        received = None
+        if map_topic.is_topic(params.map):  # the map a running map_server publishes
+            received = map_topic.materialise(params.map, args.map_timeout, Path(tmp))
+            params = replace(params, map=str(received))
+        params = validate(params, announce=not args.quiet)
+        out = Path(args.out) if args.out else default_out(params)
+        check_out_dir(out)
+        if received is not None:           # kept with the run, so params.yaml reruns it
+            out.mkdir(parents=True, exist_ok=True)
+            kept = out / "map.yaml"
+            shutil.copyfile(received, kept)
+            params = replace(params, map=str(kept.resolve()))
     progress = ProgressLine(args.quiet)
     if args.engine == "direct":
         summary = _run_direct(params, out, progress)
@@ -446,8 +461,9 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run one search and record it",
                          description="Run one search: stage 1 (grid consensus) then stage 2 "
                          "(random search with the stop rule) on one map.")
-    run.add_argument("--map", help=f"map YAML file or embedded map ({', '.join(embedded_maps())}); "
-                     "default paper_like")
+    run.add_argument("--map", help="map YAML file (trigrid polygons or nav2 map_server), "
+                     f"embedded map ({', '.join(embedded_maps())}), or topic:/map to take a "
+                     "nav_msgs/OccupancyGrid from a running map_server; default paper_like")
     run.add_argument("--robots", type=int, help="number of robots (default 3)")
     run.add_argument("--seed", type=int, help="random seed (default 0)")
     run.add_argument("--side", type=float, help="grid side r (default: the map's)")
@@ -458,6 +474,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--policy", choices=POLICIES,
                      help=f"stage-2 policy: {', '.join(POLICIES)} (default paper)")
     run.add_argument("--max-steps", dest="max_steps", type=int, help="give up after K steps")
+    run.add_argument("--map-timeout", type=float, default=10.0,
+                     help="seconds to wait for the map with --map topic:/map (default 10)")
     run.add_argument("--frames", choices=["private", "shared"],
                      help="private frames (default) or a shared debug frame")
     run.add_argument("--consensus-tolerance", dest="consensus_tolerance", type=float)
