@@ -11,15 +11,17 @@ import time
 from pathlib import Path
 
 from builtin_interfaces.msg import Time as TimeMsg
-from geometry_msgs.msg import Point32, Polygon
+from geometry_msgs.msg import Point32, Polygon, PoseStamped
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header
+from visualization_msgs.msg import MarkerArray
 
 from trigrid_agent import convert, topics
 from trigrid_agent.messages import Observation, RadioMessage, StepReply
 from trigrid_msgs import msg as tm
 
+from . import scene
 from .params import RunParams
 from .recorder import BagRecorder
 from .world import World
@@ -38,6 +40,7 @@ def run_topics(robot_ids: list[int]) -> list[tuple[str, type, object]]:
         (topics.WORLD_STATE, tm.WorldState, q),
         (topics.SUMMARY, tm.RunSummary, latched),
     ]
+    out += [(scene.SCENE_MAP, MarkerArray, latched), (scene.SCENE, MarkerArray, q)]
     for i in robot_ids:
         out += [
             (topics.observation(i), tm.Observation, q),
@@ -45,7 +48,15 @@ def run_topics(robot_ids: list[int]) -> list[tuple[str, type, object]]:
             (topics.move(i), tm.MoveCommand, q),
             (topics.outbox(i), tm.RadioBatch, q),
             (topics.state(i), tm.RobotState, q),
+            (scene.pose_topic(i), PoseStamped, q),
         ]
+    return out
+
+
+def scene_messages(world: World, visits: scene.VisitTracker) -> list[tuple[str, object]]:
+    """(topic, message) of the viewer's scene after the world's latest step."""
+    out: list[tuple[str, object]] = [(scene.SCENE, scene.step_markers(world, visits.new(world)))]
+    out += [(scene.pose_topic(i), p) for i, p in scene.poses(world).items()]
     return out
 
 
@@ -119,6 +130,8 @@ class DirectRecorder:
         for name, mtype, qos in run_topics(world.robot_ids):
             self.bag.add_topic(name, type_name(mtype), qos)
         self._write(topics.RUN_INFO, run_info_msg(world, params))
+        self._write(scene.SCENE_MAP, scene.map_markers(world))
+        self._visits = scene.VisitTracker()
 
     def _write(self, name: str, msg: object) -> None:
         self.bag.write(name, serialize_message(msg))
@@ -137,6 +150,8 @@ class DirectRecorder:
             self._write(topics.state(i), convert.status_to_msg(r.status))
             self._write(topics.move(i), convert.move_to_msg(r.move))
         self._write(topics.WORLD_STATE, world_state_msg(world))
+        for name, msg in scene_messages(world, self._visits):
+            self._write(name, msg)
 
     def close(self, summary: dict) -> None:
         self._write(topics.SUMMARY, summary_msg(summary))

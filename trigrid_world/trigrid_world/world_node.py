@@ -28,6 +28,7 @@ from trigrid_agent.messages import StepReply
 from trigrid_agent.signals import StopSignal
 from trigrid_msgs import msg as tm
 
+from . import scene
 from .mapfile import MapError
 from .params import RunParams
 from .recorder import BagRecorder
@@ -36,6 +37,7 @@ from .run_record import (
     header,
     run_info_msg,
     run_topics,
+    scene_messages,
     summary_msg,
     type_name,
     world_state_msg,
@@ -96,6 +98,8 @@ class WorldNode(Node):
             else:
                 self._pubs[name] = self.create_publisher(mtype, name, qos)
         self._send(topics.RUN_INFO, run_info_msg(self.world, self.params))
+        self._send(scene.SCENE_MAP, scene.map_markers(self.world))
+        self._visits = scene.VisitTracker()
         self._timer = self.create_timer(0.05, self._tick)
 
     # ----------------------------------------------------------- plumbing
@@ -201,6 +205,8 @@ class WorldNode(Node):
         }
         self.world.advance(replies)
         self._send(topics.WORLD_STATE, world_state_msg(self.world))
+        for name, msg in scene_messages(self.world, self._visits):
+            self._send(name, msg)
         self.bag.flush()  # a world killed now still leaves every finished chunk on disk
         if self.progress is not None:
             self.progress(self.world)
