@@ -46,15 +46,19 @@ FIELDS = ["part", "robots", "size", "vertices", "seed", "steps", "ms_per_step", 
           "radio_bytes_per_robot_step", "startup_s", "rss_mib", "mcap_bytes_per_step"]
 
 
-def office_of_size(vertices: int, directory: Path) -> Path:
-    scale = (vertices / OFFICE_VERTICES) ** 0.5
+def scaled_office(scale: float, directory: Path, name: str | None = None) -> Path:
+    """The embedded office map with every coordinate times `scale`, as a file."""
     doc = yaml.safe_load(load("office").text)
-    doc["name"] = f"office_{vertices}"
+    doc["name"] = name or f"office_x{scale:g}"
     doc["boundary"] = [[x * scale, y * scale] for x, y in doc["boundary"]]
     doc["obstacles"] = [[[x * scale, y * scale] for x, y in o] for o in doc["obstacles"]]
-    path = directory / f"office_{vertices}.yaml"
+    path = directory / f"{doc['name']}.yaml"
     path.write_text(yaml.safe_dump(doc))
     return path
+
+
+def office_of_size(vertices: int, directory: Path) -> Path:
+    return scaled_office((vertices / OFFICE_VERTICES) ** 0.5, directory, f"office_{vertices}")
 
 
 def direct(path: Path, robots: int, seed: int, steps: int, policy: str) -> dict:
@@ -72,7 +76,7 @@ def direct(path: Path, robots: int, seed: int, steps: int, policy: str) -> dict:
             "radio_bytes_per_robot_step": s["radio_bytes_per_robot_step"]}
 
 
-def _rss_kib(pid: int) -> int | None:
+def rss_kib(pid: int) -> int | None:
     try:
         for line in Path(f"/proc/{pid}/status").read_text().splitlines():
             if line.startswith("VmRSS:"):
@@ -94,7 +98,7 @@ def ros(path: Path, robots: int, seed: int, steps: int, policy: str, in_process:
         while proc.poll() is None:
             if not in_process:
                 for pid in [p for p, c in processes_of(out).items() if "agent_node" in c]:
-                    kib = _rss_kib(pid)
+                    kib = rss_kib(pid)
                     if kib:
                         peak[pid] = max(peak.get(pid, 0), kib)
             time.sleep(0.2)

@@ -11,26 +11,17 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-import yaml
-
 from trigrid_agent.policy import POLICIES
 from trigrid_world import engine
-from trigrid_world.mapfile import load
 from trigrid_world.params import RunParams
 
-
-def scaled_office(scale: float, directory: Path) -> Path:
-    doc = yaml.safe_load(load("office").text)
-    doc["name"] = f"office_x{scale:g}"
-    doc["boundary"] = [[x * scale, y * scale] for x, y in doc["boundary"]]
-    doc["obstacles"] = [[[x * scale, y * scale] for x, y in o] for o in doc["obstacles"]]
-    path = directory / f"{doc['name']}.yaml"
-    path.write_text(yaml.safe_dump(doc))
-    return path
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from perf import scaled_office
 
 
 def main() -> None:

@@ -13,6 +13,7 @@ import argparse
 import json
 import statistics
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -21,17 +22,10 @@ from mcap.reader import make_reader
 
 from trigrid_world.launcher import processes_of
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from perf import rss_kib
+
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def rss_kib(pid: int) -> int | None:
-    try:
-        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1])
-    except OSError:
-        return None
-    return None
 
 
 def main() -> int:

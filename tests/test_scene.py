@@ -35,8 +35,9 @@ def test_the_scene_follows_the_world_step_by_step(bag):
     msgs = read_all(bag)
     states, scenes = msgs["/trigrid/world_state"], msgs["/trigrid/scene"]
     assert len(scenes) == len(states) > 10
-    (smap,) = msgs["/trigrid/scene/map"]
-    assert {m.ns for m in smap.markers} >= {"region"}
+    smap = msgs["/trigrid/scene/map"]
+    assert {m.ns for m in smap[0].markers} >= {"region"}
+    assert len(smap) == 1 + len(states) // 50           # again every 50 steps, for live views
     visited_so_far = 0
     keyframes = 0
     for st, sc in zip(states, scenes, strict=True):

@@ -193,6 +193,11 @@ def validate(params: RunParams, announce: bool = False) -> RunParams:
 def cmd_run(args: argparse.Namespace) -> int:
     if not 0.05 <= args.step_timeout <= 3600:
         raise UsageError(f"--step-timeout must be between 0.05 and 3600 s, got {args.step_timeout}")
+    if not 1 <= args.live_port <= 65535:
+        raise UsageError(f"--live-port must be a port number, got {args.live_port}")
+    if not 0.1 <= args.live_rate <= 10000:
+        raise UsageError(f"--live-rate must be between 0.1 and 10000 steps/s, got "
+                         f"{args.live_rate}")
     if not 0.1 <= args.map_timeout <= 3600:
         raise UsageError(f"--map-timeout must be between 0.1 and 3600 s, got {args.map_timeout}")
     params = params_from_args(args)
@@ -212,12 +217,17 @@ def cmd_run(args: argparse.Namespace) -> int:
             shutil.copyfile(received, kept)
             params = replace(params, map=str(kept.resolve()))
     progress = ProgressLine(args.quiet)
+    live = args.live_port if args.live else 0
+    if live:
+        print(f"live view: in Foxglove, open a Foxglove WebSocket connection to "
+              f"ws://127.0.0.1:{live} (and docs/foxglove-layout.json)", file=sys.stderr,
+              flush=True)
     if args.engine == "direct":
-        summary = _run_direct(params, out, progress)
+        summary = _run_direct(params, out, progress, live, args.live_rate)
     elif args.in_process:
-        summary = _run_in_process(params, out, progress, args.step_timeout)
+        summary = _run_in_process(params, out, progress, args.step_timeout, live)
     else:
-        summary = _run_processes(params, out, progress, args.step_timeout)
+        summary = _run_processes(params, out, progress, args.step_timeout, live)
     progress.close()
     if summary is None:
         return 1
@@ -253,21 +263,33 @@ def _write_summary(out: Path, summary: dict) -> None:
     (out / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
 
 
-def _run_direct(params: RunParams, out: Path, progress: ProgressLine) -> dict:
+def _run_direct(params: RunParams, out: Path, progress: ProgressLine, live_port: int = 0,
+                live_rate: float = 10.0) -> dict:
     from . import engine
-    from .run_record import DirectRecorder
+    from .run_record import DirectRecorder, run_topics, type_name
 
     t0 = time.monotonic()
     world, robots = engine.build(params)
-    recorder = DirectRecorder(out / "bag", world, params)
+    live = None
+    if live_port:
+        from .live import LiveView
+
+        live = LiveView(live_port, [(n, type_name(t)) for n, t, _ in run_topics(
+            world.robot_ids)])
+    recorder = DirectRecorder(out / "bag", world, params, live)
     stop = StopSignal()
     try:
         while not world.done and not stop:
+            started = time.monotonic()
             ex = engine.step(world, robots)
             recorder.step(world, ex.observations, ex.inboxes, ex.replies)
             progress.show(world.progress())
+            if live is not None:    # paced, so that a viewer sees the search happen
+                time.sleep(max(0.0, 1.0 / live_rate - (time.monotonic() - started)))
     finally:
         stop.restore()
+        if live is not None:
+            live.close()
     summary = world.summary() | {"policy": params.policy, "bag": str(out / "bag"),
                                  "engine": "direct",
                                  "wall_time_s": round(time.monotonic() - t0, 3),
@@ -282,7 +304,7 @@ def _run_direct(params: RunParams, out: Path, progress: ProgressLine) -> dict:
 
 
 def _run_in_process(params: RunParams, out: Path, progress: ProgressLine,
-                    step_timeout: float) -> dict | None:
+                    step_timeout: float, live_port: int = 0) -> dict | None:
     from .launcher import agent_parameters, private_domain, ros_env
 
     with private_domain() as domain:
@@ -304,7 +326,7 @@ def _run_in_process(params: RunParams, out: Path, progress: ProgressLine,
         stop = StopSignal()
         nodes = []
         try:
-            world = WorldNode(params, out, context=ctx, progress=on_step)
+            world = WorldNode(params, out, context=ctx, progress=on_step, live_port=live_port)
             world.step_timeout = step_timeout
             nodes.append(world)
             apar = agent_parameters(params)
@@ -331,7 +353,7 @@ def _run_in_process(params: RunParams, out: Path, progress: ProgressLine,
 
 
 def _run_processes(params: RunParams, out: Path, progress: ProgressLine,
-                   step_timeout: float) -> dict | None:
+                   step_timeout: float, live_port: int = 0) -> dict | None:
     import subprocess
 
     from .launcher import (
@@ -347,7 +369,7 @@ def _run_processes(params: RunParams, out: Path, progress: ProgressLine,
     made_out = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
     param_file = out / "params.yaml"
-    write_parameter_file(param_file, params, out, step_timeout)
+    write_parameter_file(param_file, params, out, step_timeout, live_port)
     group = ProcessGroup()
     stop = StopSignal()
     try:
@@ -495,6 +517,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--in-process", action="store_true",
                      help="all ROS nodes in this one process (same results for a seed)")
     run.add_argument("--quiet", action="store_true", help="no progress line")
+    run.add_argument("--live", action="store_true",
+                     help="serve the scene to Foxglove while the run goes (127.0.0.1 only)")
+    run.add_argument("--live-port", type=int, default=8765,
+                     help="port of the live view's Foxglove WebSocket server (8765)")
+    run.add_argument("--live-rate", type=float, default=10.0,
+                     help="direct engine with --live: steps per second (10)")
     run.add_argument("--no-plot", action="store_true",
                      help="do not draw trajectories.png beside the bag")
     run.set_defaults(func=cmd_run)

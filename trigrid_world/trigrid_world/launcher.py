@@ -77,9 +77,10 @@ def agent_parameters(params: RunParams) -> dict[str, object]:
 
 
 def write_parameter_file(path: Path, params: RunParams, out_dir: Path,
-                         step_timeout: float) -> None:
+                         step_timeout: float, live_port: int = 0) -> None:
     """A standard ROS 2 parameter file for the world and every /robot_<i>/agent."""
-    world = asdict(params) | {"out_dir": str(out_dir), "step_timeout": step_timeout}
+    world = asdict(params) | {"out_dir": str(out_dir), "step_timeout": step_timeout,
+                              "live_port": live_port}
     doc = {
         "/world": {"ros__parameters": world},
         "/**/agent": {"ros__parameters": agent_parameters(params)},

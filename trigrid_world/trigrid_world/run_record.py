@@ -22,6 +22,7 @@ from trigrid_agent.messages import Observation, RadioMessage, StepReply
 from trigrid_msgs import msg as tm
 
 from . import scene
+from .live import LiveView
 from .params import RunParams
 from .recorder import BagRecorder
 from .world import World
@@ -56,6 +57,8 @@ def run_topics(robot_ids: list[int]) -> list[tuple[str, type, object]]:
 def scene_messages(world: World, visits: scene.VisitTracker) -> list[tuple[str, object]]:
     """(topic, message) of the viewer's scene after the world's latest step."""
     out: list[tuple[str, object]] = [(scene.SCENE, scene.step_markers(world, visits.new(world)))]
+    if world.k % scene.KEYFRAME == 0:   # the latched map again, for live viewers joining late
+        out.append((scene.SCENE_MAP, scene.map_markers(world)))
     out += [(scene.pose_topic(i), p) for i, p in scene.poses(world).items()]
     return out
 
@@ -125,8 +128,11 @@ def summary_msg(summary: dict) -> tm.RunSummary:
 class DirectRecorder:
     """Records a direct-engine run with the topics and messages of a ROS run."""
 
-    def __init__(self, directory: Path, world: World, params: RunParams) -> None:
+    def __init__(self, directory: Path, world: World, params: RunParams,
+                 live: LiveView | None = None) -> None:
         self.bag = BagRecorder(directory)
+        self.live = live
+        self._k = 0
         for name, mtype, qos in run_topics(world.robot_ids):
             self.bag.add_topic(name, type_name(mtype), qos)
         self._write(topics.RUN_INFO, run_info_msg(world, params))
@@ -134,11 +140,15 @@ class DirectRecorder:
         self._visits = scene.VisitTracker()
 
     def _write(self, name: str, msg: object) -> None:
-        self.bag.write(name, serialize_message(msg))
+        data = serialize_message(msg)
+        self.bag.write(name, data)
+        if self.live is not None:
+            self.live.log(name, data, self._k)
 
     def step(self, world: World, observations: dict[int, Observation],
              inboxes: dict[int, list[RadioMessage]], replies: dict[int, StepReply]) -> None:
         """One step: call after `world.advance(replies)`."""
+        self._k = world.k
         self._write(topics.CLOCK, clock_msg(world.k - 1))
         for i in sorted(observations):
             k = observations[i].step

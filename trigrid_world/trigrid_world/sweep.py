@@ -82,34 +82,45 @@ def progress_bar(done: int, total: int, started: float, skipped: int) -> str:
             f"{el:5.0f} s elapsed, eta {eta:5.0f} s")
 
 
+def with_progress(rows: Iterator[dict], total: int, skipped: int, quiet: bool,
+                  every: float = 5.0) -> Iterator[dict]:
+    """The rows as they come, with the progress bar on stderr (redrawn on a terminal, a line
+    every `every` s in a log)."""
+    started, shown, finished = time.monotonic(), 0.0, skipped
+    tty = sys.stderr.isatty()
+    for row in rows:
+        finished += 1
+        yield row
+        now = time.monotonic()
+        if not quiet and (tty or now - shown > every or finished == total):
+            shown = now
+            line = progress_bar(finished, total, started, skipped)
+            sys.stderr.write(line if tty else line.lstrip("\r") + "\n")
+            sys.stderr.flush()
+    if not quiet and tty:
+        sys.stderr.write("\n")
+
+
 def run_pool(fn: Callable[[Any], dict], args: list, jobs: int, total: int, skipped: int,
              quiet: bool, every: float = 5.0) -> Iterator[dict]:
     """fn(arg) for every arg on a process pool, yielding each row as it finishes, with the
-    progress bar on stderr (redrawn on a terminal, a line every `every` s in a log).
+    progress bar.
 
     At most two tasks per worker are queued, so an interrupted run loses little and the
     caller can write each row (a resumable CSV) as it comes.
     """
-    started, shown, finished = time.monotonic(), 0.0, skipped
-    tty = sys.stderr.isatty()
-    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
-        pending: set[Future] = set()
-        queue = list(args)
-        while queue or pending:
-            while queue and len(pending) < 2 * max(1, jobs):
-                pending.add(pool.submit(fn, queue.pop(0)))
-            fin, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for f in fin:
-                finished += 1
-                yield f.result()
-            now = time.monotonic()
-            if not quiet and (tty or now - shown > every or finished == total):
-                shown = now
-                line = progress_bar(finished, total, started, skipped)
-                sys.stderr.write(line if tty else line.lstrip("\r") + "\n")
-                sys.stderr.flush()
-    if not quiet and tty:
-        sys.stderr.write("\n")
+    def rows() -> Iterator[dict]:
+        with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
+            pending: set[Future] = set()
+            queue = list(args)
+            while queue or pending:
+                while queue and len(pending) < 2 * max(1, jobs):
+                    pending.add(pool.submit(fn, queue.pop(0)))
+                fin, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for f in fin:
+                    yield f.result()
+
+    return with_progress(rows(), total, skipped, quiet, every)
 
 
 def connect(address: str, timeout: float = 15.0) -> Any:
@@ -138,19 +149,8 @@ def run_cluster(fn: Callable[[Any], dict], args: list, client: Any, total: int,
     scheduler` and `dask worker`, here or on other machines) instead of local processes."""
     from distributed import as_completed
 
-    started, shown, finished = time.monotonic(), 0.0, skipped
-    tty = sys.stderr.isatty()
-    for fut in as_completed(client.map(fn, args, pure=False)):
-        finished += 1
-        yield fut.result()
-        now = time.monotonic()
-        if not quiet and (tty or now - shown > every or finished == total):
-            shown = now
-            line = progress_bar(finished, total, started, skipped)
-            sys.stderr.write(line if tty else line.lstrip("\r") + "\n")
-            sys.stderr.flush()
-    if not quiet and tty:
-        sys.stderr.write("\n")
+    rows = (fut.result() for fut in as_completed(client.map(fn, args, pure=False)))
+    return with_progress(rows, total, skipped, quiet, every)
 
 
 def read_rows(csv_path: Path, columns: list[str] = COLUMNS) -> list[dict]:

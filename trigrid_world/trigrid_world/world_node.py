@@ -29,6 +29,7 @@ from trigrid_agent.signals import StopSignal
 from trigrid_msgs import msg as tm
 
 from . import scene
+from .live import LiveView
 from .mapfile import MapError
 from .params import RunParams
 from .recorder import BagRecorder
@@ -49,7 +50,8 @@ Progress = Callable[[World], None]
 
 class WorldNode(Node):
     def __init__(self, params: RunParams | None = None, out_dir: str | Path | None = None, *,
-                 context: Context | None = None, progress: Progress | None = None) -> None:
+                 context: Context | None = None, progress: Progress | None = None,
+                 live_port: int = 0) -> None:
         super().__init__("world", context=context)
         base = params or RunParams()
         for f in fields(RunParams):
@@ -57,6 +59,7 @@ class WorldNode(Node):
         self.declare_parameter("out_dir", str(out_dir) if out_dir else "trigrid_run")
         self.declare_parameter("step_timeout", 10.0)
         self.declare_parameter("ready_timeout", 120.0)
+        self.declare_parameter("live_port", live_port)  # > 0: serve the scene to Foxglove
         values = {f.name: self.get_parameter(f.name).value for f in fields(RunParams)}
         self.params = RunParams.from_mapping(values)
         self.out_dir = Path(self.get_parameter("out_dir").value)
@@ -97,6 +100,9 @@ class WorldNode(Node):
                     mtype, name, self._receiver(i, kind, name, mtype), qos, raw=True)
             else:
                 self._pubs[name] = self.create_publisher(mtype, name, qos)
+        port = int(self.get_parameter("live_port").value)
+        self.live = LiveView(port, [(n, type_name(t)) for n, t, _ in run_topics(
+            self.world.robot_ids)]) if port > 0 else None
         self._send(topics.RUN_INFO, run_info_msg(self.world, self.params))
         self._send(scene.SCENE_MAP, scene.map_markers(self.world))
         self._visits = scene.VisitTracker()
@@ -107,6 +113,8 @@ class WorldNode(Node):
         data = serialize_message(msg)
         self.bag.write(name, data)
         self._pubs[name].publish(data)  # type: ignore[attr-defined]
+        if self.live is not None:
+            self.live.log(name, data, self.world.k)
 
     def _receiver(self, i: int, kind: str, name: str, mtype: type) -> Callable[[bytes], None]:
         def callback(data: bytes) -> None:
@@ -242,8 +250,14 @@ class WorldNode(Node):
                 self._send(topics.observation(i), tm.Observation(
                     header=header(), step=self.world.k, robot_id=i, finished=True))
         self.bag.close()
+        self._close_live()
         (self.out_dir / "summary.json").write_text(text + "\n")
         self.finished = True
+
+    def _close_live(self) -> None:
+        if getattr(self, "live", None) is not None:
+            self.live.close()
+            self.live = None
 
     def domain_id(self) -> int:
         return int(self.context.get_domain_id())
@@ -255,6 +269,7 @@ class WorldNode(Node):
         self.error = why
         self.get_logger().error(why)
         self.bag.close()
+        self._close_live()
         self.finished = True
 
     def _refuse(self, why: str) -> None:
@@ -271,6 +286,8 @@ class WorldNode(Node):
         """Finalize the bag if the run ends early (a signal, an error)."""
         if not self.bag.closed:
             self.bag.close()
+        self._close_live()
+
 
 def main(argv: list[str] | None = None) -> int:
     stop = StopSignal()
