@@ -19,6 +19,14 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-shapely</exec_depend>
   <exec_depend>python3-pil</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-distributed</exec_depend>
+  <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-mcap-ros2-support-pip</exec_depend>
+  <exec_depend>python3-foxglove-sdk-pip</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>rosidl_adapter</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import fields
 
 import rclpy
 from rclpy.context import Context
+from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -15,20 +17,12 @@ from trigrid_msgs import msg as tm
 
 from . import convert, topics
 from .messages import RobotStatus
+from .parameters import declare_all, descriptor
 from .robot import Robot, RobotParams
 from .signals import StopSignal
 
-PARAMETERS = {
-    "robot_id": 0,
-    "seed": 0,
-    "side": 1.0,
-    "consensus_tolerance": 1e-6,
-    "agree_steps": 3,
-    "isolation_steps": 10,
-    "team_size": 3,
-    "policy": "paper",
-    "max_delay": 0,
-}
+IDENTITY = {"robot_id": (0, "this robot's id, 1..n (required)", 0, 200),
+            "seed": (0, "the run's seed (the robot draws from seed and id)", 0, 2**62)}
 
 
 class AgentNode(Node):
@@ -36,28 +30,18 @@ class AgentNode(Node):
                  **overrides: object) -> None:
         ns = topics.namespace(robot_id) if robot_id is not None else None
         super().__init__("agent", namespace=ns, context=context)
-        for name, default in PARAMETERS.items():
-            value = overrides.get(name, default)
-            if name == "robot_id" and robot_id is not None:
-                value = robot_id
-            self.declare_parameter(name, value)
-        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        p: dict[str, object] = {}
+        for name, (default, text, lo, hi) in IDENTITY.items():
+            value = robot_id if name == "robot_id" and robot_id is not None else overrides.get(
+                name, default)
+            self.declare_parameter(name, value, descriptor(name, default, text, lo, hi))
+            p[name] = self.get_parameter(name).value
+        p |= declare_all(self, RobotParams, overrides)
         rid = int(p["robot_id"])
         if rid < 1:
             raise ValueError("robot_id must be set to a positive integer (-p robot_id:=N)")
-        self.robot = Robot(
-            rid,
-            RobotParams(
-                side=float(p["side"]),
-                consensus_tolerance=float(p["consensus_tolerance"]),
-                agree_steps=int(p["agree_steps"]),
-                isolation_steps=int(p["isolation_steps"]),
-                team_size=int(p["team_size"]),
-                policy=str(p["policy"]),
-                max_delay=int(p["max_delay"]),
-            ),
-            int(p["seed"]),
-        )
+        self.robot = Robot(rid, RobotParams(**{f.name: p[f.name] for f in fields(RobotParams)}),
+                           int(p["seed"]))
         self.robot_id = rid
         self.finished = False
         self.started = False  # got a first step from the world
@@ -143,8 +127,8 @@ def main(argv: list[str] | None = None) -> int:
                 node.get_logger().error("no world came up: stopping")
                 return 1
         return stop.exit_code if stop else 0
-    except ValueError as exc:
-        print(f"agent: {exc}", file=sys.stderr)
+    except (ValueError, ParameterException) as exc:   # bad input: one line, exit 2
+        print(f"agent: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     finally:
         if node is not None:

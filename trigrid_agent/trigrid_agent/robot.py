@@ -38,6 +38,7 @@ from .messages import (
     RobotStatus,
     StepReply,
 )
+from .parameters import param
 from .robot_map import PeerLedger, RobotMap
 
 ON_VERTEX = 1e-3  # a robot within this many sides of a vertex stands on it
@@ -46,13 +47,19 @@ SNAP = 0.25       # a received map vertex further than this (sides) from ours is
 
 @dataclass(frozen=True)
 class RobotParams:
-    side: float = 1.0
-    consensus_tolerance: float = 1e-6
-    agree_steps: int = 3
-    isolation_steps: int = 10  # stage 1: freeze alone after this many steps hearing nobody
-    team_size: int = 3
-    policy: str = "paper"
-    max_delay: int = 0  # radio delay in steps the robot must be ready to decode
+    """What a robot is told before the run: the one definition behind the agent node's ROS
+    parameters (read-only, with these descriptions and ranges), the launcher's parameter file
+    and the direct engine's robots."""
+
+    side: float = param(1.0, "grid side r, metres (the map's)", 1e-6, 1e6)
+    consensus_tolerance: float = param(
+        1e-6, "stage 1 ends when theta and q moved less than this (radians, sides)", 1e-12, 0.1)
+    agree_steps: int = param(3, "steps within the tolerance before stage 2", 1, 1000)
+    isolation_steps: int = param(
+        10, "stage-1 steps hearing nobody before a robot freezes its own grid", 1, 100000)
+    team_size: int = param(3, "robots in the team (one robot needs no neighbours)", 1, 200)
+    policy: str = param("paper", "stage-2 policy: " + ", ".join(policy.POLICIES))
+    max_delay: int = param(0, "radio delay in steps the robot must be ready to decode", 0, 1000)
 
     def __post_init__(self) -> None:
         if not self.side > 0:  # "not >" also refuses NaN

@@ -96,9 +96,10 @@ def params_from_args(args: argparse.Namespace) -> RunParams:
             doc = yaml.safe_load(path.read_text())
         except (OSError, yaml.YAMLError) as exc:
             raise UsageError(f"cannot read parameter file {path}: {exc}") from None
-        if isinstance(doc, dict) and "/world" in doc:  # a ROS parameter file
+        if isinstance(doc, dict) and ("/world" in doc or "/**" in doc):  # a ROS one
             _check_agent_sections(path, doc)
-            doc = _ros_parameters(path, doc, "/world")
+            # /** configures every node; /world, if there, overrides it for the world
+            doc = _ros_parameters(path, doc, "/**") | _ros_parameters(path, doc, "/world")
         if not isinstance(doc, dict):
             raise UsageError(f"parameter file {path} must be a mapping of parameter: value")
         names = {f.name for f in fields(RunParams)}
@@ -129,9 +130,11 @@ def _check_agent_sections(path: Path, doc: dict) -> None:
     `trigrid run` starts the robots with the world's parameters, so a different policy there
     would be silently ignored; a file run by hand would start a team the world refuses.
     """
-    want = _ros_parameters(path, doc, "/world").get("policy", RunParams.policy)
+    common = _ros_parameters(path, doc, "/**")
+    want = _ros_parameters(path, doc, "/world").get("policy", common.get("policy",
+                                                                         RunParams.policy))
     for section in doc:
-        if section == "/world":
+        if section in ("/world", "/**"):
             continue
         got = _ros_parameters(path, doc, section).get("policy")
         if got is None:

@@ -64,16 +64,8 @@ def ros_env(domain: int) -> dict[str, str]:
 
 
 def agent_parameters(params: RunParams) -> dict[str, object]:
-    return {
-        "seed": params.seed,
-        "side": params.side,
-        "consensus_tolerance": params.consensus_tolerance,
-        "agree_steps": params.agree_steps,
-        "isolation_steps": params.isolation_steps,
-        "team_size": params.robots,
-        "policy": params.policy,
-        "max_delay": params.comm_delay,
-    }
+    """The agents' ROS parameters of a resolved run: its seed and its RobotParams."""
+    return {"seed": params.seed} | asdict(params.robot_params())
 
 
 def write_parameter_file(path: Path, params: RunParams, out_dir: Path,

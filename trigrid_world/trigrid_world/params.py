@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
 from trigrid_agent import policy as policies
+from trigrid_agent.parameters import param
 from trigrid_agent.robot import RobotParams
 
 from .mapfile import MapError, WorldMap, check_enough_vertices, load
@@ -16,20 +17,27 @@ from .world import WorldConfig
 
 @dataclass(frozen=True)
 class RunParams:
-    map: str = "paper_like"          # embedded map name or YAML path
-    robots: int = 3
-    seed: int = 0
-    policy: str = "paper"
-    side: float = 0.0                # 0: take it from the map
-    sensing_range: float = 0.0       # 0: take it from the map
-    comm_range: float = 0.0          # 0: take it from the map
-    frames: str = "private"
-    max_steps: int = 20000
-    consensus_tolerance: float = 1e-6
-    agree_steps: int = 3
-    isolation_steps: int = 10
-    message_loss: float = 0.0
-    comm_delay: int = 0
+    """A run: the world node's ROS parameters (read-only, with these descriptions and
+    ranges), the CLI's options and the YAML parameter files, all from these fields."""
+
+    map: str = param("paper_like", "embedded map name, map YAML path (trigrid or nav2 "
+                     "map_server)")
+    robots: int = param(3, "team size n", 1, 200)
+    seed: int = param(0, "seed of everything random: starts, frames, theta(0), choices",
+                      0, 2**62)
+    policy: str = param("paper", "stage-2 policy: " + ", ".join(policies.POLICIES))
+    side: float = param(0.0, "grid side r, metres; 0: the map's", 0.0, 1e6)
+    sensing_range: float = param(0.0, "rs, metres; 0: the map's", 0.0, 1e6)
+    comm_range: float = param(0.0, "rc, metres (rc >= sqrt(3) rs); 0: the map's", 0.0, 1e6)
+    frames: str = param("private", "private: a frame per robot; shared: one, for debugging")
+    max_steps: int = param(20000, "give up after this many steps", 1, 10_000_000)
+    consensus_tolerance: float = param(
+        1e-6, "stage 1 ends when theta and q moved less than this", 0.0, 0.1)
+    agree_steps: int = param(3, "steps within the tolerance before stage 2", 1, 1000)
+    isolation_steps: int = param(
+        10, "stage-1 steps hearing nobody before a robot freezes its own grid", 1, 100000)
+    message_loss: float = param(0.0, "probability that the radio drops a message", 0.0, 1.0)
+    comm_delay: int = param(0, "radio delay in steps", 0, 1000)
 
     def __post_init__(self) -> None:
         # Checked here, not only when robots are built, so that a world node started with an
@@ -80,10 +88,16 @@ class RunParams:
             comm_delay=self.comm_delay,
         )
 
-    def robot_params(self, wmap: WorldMap) -> RobotParams:
+    def robot_params(self, wmap: WorldMap | None = None) -> RobotParams:
+        """What every robot of the run is told; without `wmap` the parameters must be
+        resolved (side filled in from the map)."""
+        side = wmap.side if wmap is not None else self.side
+        if not side > 0:
+            raise MapError("robot parameters need the grid side: resolve the run parameters "
+                           "against the map first")
         try:
             return RobotParams(
-                side=wmap.side,
+                side=side,
                 consensus_tolerance=self.consensus_tolerance,
                 agree_steps=self.agree_steps,
                 isolation_steps=self.isolation_steps,

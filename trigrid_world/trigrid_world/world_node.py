@@ -18,6 +18,7 @@ from pathlib import Path
 
 import rclpy
 from rclpy.context import Context
+from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
@@ -25,6 +26,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from trigrid_agent import convert, topics
 from trigrid_agent.messages import StepReply
+from trigrid_agent.parameters import declare_all, descriptor
 from trigrid_agent.signals import StopSignal
 from trigrid_msgs import msg as tm
 
@@ -54,13 +56,18 @@ class WorldNode(Node):
                  live_port: int = 0) -> None:
         super().__init__("world", context=context)
         base = params or RunParams()
-        for f in fields(RunParams):
-            self.declare_parameter(f.name, getattr(base, f.name))
-        self.declare_parameter("out_dir", str(out_dir) if out_dir else "trigrid_run")
-        self.declare_parameter("step_timeout", 10.0)
-        self.declare_parameter("ready_timeout", 120.0)
-        self.declare_parameter("live_port", live_port)  # > 0: serve the scene to Foxglove
-        values = {f.name: self.get_parameter(f.name).value for f in fields(RunParams)}
+        values = declare_all(self, RunParams, {f.name: getattr(base, f.name)
+                                               for f in fields(RunParams)})
+        for name, value, text, lo, hi in (
+            ("out_dir", str(out_dir) if out_dir else "trigrid_run",
+             "directory of the run's bag and summary.json", None, None),
+            ("step_timeout", 10.0, "seconds to wait for a robot before marking it lost",
+             0.05, 3600.0),
+            ("ready_timeout", 120.0, "seconds to wait for every robot to come up", 1.0, 3600.0),
+            ("live_port", live_port, "> 0: serve the scene to Foxglove on this port",
+             0, 65535),
+        ):
+            self.declare_parameter(name, value, descriptor(name, value, text, lo, hi))
         self.params = RunParams.from_mapping(values)
         self.out_dir = Path(self.get_parameter("out_dir").value)
         self.step_timeout = float(self.get_parameter("step_timeout").value)
@@ -310,8 +317,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"world: {node.error}", file=sys.stderr)
             return 2 if node.refused else 1
         return 0 if node.summary and node.summary["complete"] else 1
-    except (MapError, FileExistsError) as exc:
-        print(f"world: {exc}", file=sys.stderr)
+    except (MapError, FileExistsError, ParameterException) as exc:   # bad input: exit 2
+        print(f"world: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     finally:
         if node is not None:
