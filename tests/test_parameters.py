@@ -63,6 +63,8 @@ def test_the_agents_parameters_are_described_with_ranges_and_read_only(nodes):
     assert "split" in described["policy"].description         # the choices are named
     values = call(executor, client.get_parameters(["robot_id", "team_size"])).values
     assert [v.integer_value for v in values] == [2, 2]
+    (sim,) = call(executor, client.get_parameters(["use_sim_time"])).values
+    assert sim.bool_value                                     # it runs on the step clock
     # read-only: a parameter tool cannot change them mid-run
     result = call(executor, client.set_parameters([Parameter("agree_steps", value=5)]))
     assert not result.results[0].successful
@@ -77,6 +79,8 @@ def test_the_worlds_parameters_are_described_too(nodes):
     assert all(described[n].read_only and described[n].description for n in names)
     robots = described["robots"].integer_range[0]
     assert (robots.from_value, robots.to_value) == (1, 200)
+    (sim,) = call(executor, client.get_parameters(["use_sim_time"])).values
+    assert sim.bool_value
 
 
 def test_the_launcher_writes_exactly_the_agents_dataclass():

@@ -96,3 +96,15 @@ def test_the_foxglove_layout_names_the_scene_and_the_coverage_plot():
     assert {"/trigrid/scene", "/trigrid/scene/map"} <= set(three[0]["topics"])
     assert any(p["value"] == "/trigrid/world_state.coverage" for p in plot[0]["paths"])
     assert set(layout["layout"].values()) >= set(panels)        # both panels are shown
+
+
+def test_every_header_names_its_frame_and_is_on_the_step_clock(bag):
+    msgs = read_all(bag)
+    for st in msgs["/trigrid/world_state"]:
+        assert st.header.frame_id == "world" and st.header.stamp.sec == st.step
+    assert msgs["/trigrid/run_info"][0].header.frame_id == "world"
+    clocks = [c.clock.sec for c in msgs["/clock"]]
+    assert clocks == sorted(clocks)
+    for i in (1, 2, 3, 4):                      # a robot's observation is in its own frame
+        for o in msgs[f"/robot_{i}/observation"]:
+            assert o.header.frame_id == f"robot_{i}/odom" and o.header.stamp.sec == o.step

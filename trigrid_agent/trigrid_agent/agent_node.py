@@ -7,10 +7,12 @@ import time
 from dataclasses import fields
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
 from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
 from trigrid_msgs import msg as tm
@@ -30,6 +32,8 @@ class AgentNode(Node):
                  **overrides: object) -> None:
         ns = topics.namespace(robot_id) if robot_id is not None else None
         super().__init__("agent", namespace=ns, context=context)
+        # the run's time is its step clock (/clock, step k = k s): stamps and logs follow it
+        self.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
         p: dict[str, object] = {}
         for name, (default, text, lo, hi) in IDENTITY.items():
             value = robot_id if name == "robot_id" and robot_id is not None else overrides.get(
@@ -55,7 +59,9 @@ class AgentNode(Node):
         self.create_subscription(tm.Observation, topics.observation(rid), self._on_obs, q)
         self.create_subscription(tm.RadioBatch, topics.inbox(rid), self._on_inbox, q)
         # Announce readiness until the world starts the clock.
-        self._ready_timer = self.create_timer(0.2, self._announce)
+        # steady, not sim time: before the world's first /clock, sim time stands still
+        self._ready_timer = self.create_timer(0.2, self._announce,
+                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._announce()
 
     def _announce(self) -> None:

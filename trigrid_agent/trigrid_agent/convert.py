@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point as PointMsg
+from std_msgs.msg import Header
 
 from trigrid_msgs import msg as tm
 
+from . import topics
 from .messages import (
     MapFragment,
     MoveCommand,
@@ -17,6 +20,11 @@ from .messages import (
 )
 
 
+def step_header(step: int, frame_id: str) -> Header:
+    """A header on the step clock: step k is k s of the sim time /clock publishes."""
+    return Header(stamp=Time(sec=int(step), nanosec=0), frame_id=frame_id)
+
+
 def point(x: float, y: float) -> PointMsg:
     return PointMsg(x=float(x), y=float(y), z=0.0)
 
@@ -26,7 +34,9 @@ def grid_msg(theta: float, qx: float, qy: float) -> tm.Grid:
 
 
 def observation_to_msg(o: Observation) -> tm.Observation:
+    """Everything in it is in the robot's private frame, robot_<i>/odom."""
     return tm.Observation(
+        header=step_header(o.step, topics.odom_frame(o.robot_id)),
         step=o.step,
         robot_id=o.robot_id,
         position=point(o.x, o.y),

@@ -25,9 +25,15 @@ LATCHED_QOS = QoSProfile(
 )
 
 CLOCK = "/clock"  # rosgraph_msgs/Clock: step k of the run is k seconds of sim time
+WORLD_FRAME = "world"  # the world's ground truth
 RUN_INFO = "/trigrid/run_info"
 WORLD_STATE = "/trigrid/world_state"
 SUMMARY = "/trigrid/summary"
+
+
+def odom_frame(robot_id: int) -> str:
+    """Robot i's private frame: where it woke up, a heading it never learns (Remark 3.1)."""
+    return f"robot_{robot_id}/odom"
 
 
 def namespace(robot_id: int) -> str:

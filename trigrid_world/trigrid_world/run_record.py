@@ -7,10 +7,8 @@ records the same topics through `DirectRecorder`, so `inspect` and the pictures 
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
-from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import Point32, Polygon, PoseStamped
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
@@ -63,10 +61,9 @@ def scene_messages(world: World, visits: scene.VisitTracker) -> list[tuple[str, 
     return out
 
 
-def header() -> Header:
-    ns = time.time_ns()
-    return Header(stamp=TimeMsg(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000),
-                  frame_id="world")
+def header(step: int) -> Header:
+    """World-frame contents, on the step clock."""
+    return convert.step_header(step, topics.WORLD_FRAME)
 
 
 def _polygon(poly) -> Polygon:
@@ -77,7 +74,7 @@ def _polygon(poly) -> Polygon:
 def run_info_msg(world: World, params: RunParams) -> tm.RunInfo:
     wmap = world.wmap
     return tm.RunInfo(
-        header=header(),
+        header=header(world.k),
         map_name=wmap.name,
         map_yaml=wmap.text,
         boundary=_polygon(wmap.boundary),
@@ -96,7 +93,7 @@ def run_info_msg(world: World, params: RunParams) -> tm.RunInfo:
 def world_state_msg(world: World) -> tm.WorldState:
     s = world.snapshot()
     return tm.WorldState(
-        header=header(),
+        header=header(s.step),
         step=s.step,
         robot_ids=list(s.robot_ids),
         positions=[convert.point(x, y) for x, y in s.positions],
@@ -117,11 +114,12 @@ def world_state_msg(world: World) -> tm.WorldState:
 
 def clock_msg(step: int) -> Clock:
     """The run's step clock as ROS sim time, so nodes with use_sim_time follow the run."""
-    return Clock(clock=TimeMsg(sec=int(step), nanosec=0))
+    return Clock(clock=convert.step_header(step, "").stamp)
 
 
 def summary_msg(summary: dict) -> tm.RunSummary:
-    return tm.RunSummary(header=header(), complete=bool(summary["complete"]),
+    return tm.RunSummary(header=header(int(summary.get("steps") or 0)),
+                         complete=bool(summary["complete"]),
                          summary_json=json.dumps(summary, indent=2, sort_keys=True))
 
 

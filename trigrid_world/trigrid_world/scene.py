@@ -18,16 +18,17 @@ from __future__ import annotations
 
 import math
 
-from builtin_interfaces.msg import Duration, Time
+from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Vector3
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
+from trigrid_agent import convert, topics
 from trigrid_agent.messages import SEARCH
 
 from .world import World
 
-FRAME = "world"
+FRAME = topics.WORLD_FRAME
 SCENE = "/trigrid/scene"
 SCENE_MAP = "/trigrid/scene/map"
 KEYFRAME = 50
@@ -46,7 +47,7 @@ def pose_topic(robot_id: int) -> str:
 
 
 def _header(step: int) -> Header:
-    return Header(stamp=Time(sec=int(step), nanosec=0), frame_id=FRAME)
+    return convert.step_header(step, FRAME)
 
 
 def _marker(step: int, ns: str, mid: int, kind: int, scale: float, colour: ColorRGBA,

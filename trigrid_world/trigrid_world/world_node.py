@@ -17,10 +17,12 @@ from dataclasses import fields
 from pathlib import Path
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
 from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.signals import SignalHandlerOptions
 
@@ -37,7 +39,6 @@ from .params import RunParams
 from .recorder import BagRecorder
 from .run_record import (
     clock_msg,
-    header,
     run_info_msg,
     run_topics,
     scene_messages,
@@ -55,6 +56,8 @@ class WorldNode(Node):
                  context: Context | None = None, progress: Progress | None = None,
                  live_port: int = 0) -> None:
         super().__init__("world", context=context)
+        # the run's time is the step clock it publishes on /clock (step k = k s)
+        self.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
         base = params or RunParams()
         values = declare_all(self, RunParams, {f.name: getattr(base, f.name)
                                                for f in fields(RunParams)})
@@ -113,7 +116,9 @@ class WorldNode(Node):
         self._send(topics.RUN_INFO, run_info_msg(self.world, self.params))
         self._send(scene.SCENE_MAP, scene.map_markers(self.world))
         self._visits = scene.VisitTracker()
-        self._timer = self.create_timer(0.05, self._tick)
+        # steady, not sim time: the world itself moves the step clock forward
+        self._timer = self.create_timer(0.05, self._tick,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     # ----------------------------------------------------------- plumbing
     def _send(self, name: str, msg: object) -> None:
@@ -203,7 +208,6 @@ class WorldNode(Node):
         self._step_started = time.monotonic()
         for i in sorted(self.world.live):
             obs = convert.observation_to_msg(self.world.observation(i))
-            obs.header = header()
             self._send(topics.inbox(i), convert.batch_to_msg(self.world.k, i, self.world.inbox(i)))
             self._send(topics.observation(i), obs)
 
@@ -255,7 +259,8 @@ class WorldNode(Node):
             self._send(topics.SUMMARY, summary_msg(summary))
             for i in self.world.robot_ids:
                 self._send(topics.observation(i), tm.Observation(
-                    header=header(), step=self.world.k, robot_id=i, finished=True))
+                    header=convert.step_header(self.world.k, topics.odom_frame(i)),
+                    step=self.world.k, robot_id=i, finished=True))
         self.bag.close()
         self._close_live()
         (self.out_dir / "summary.json").write_text(text + "\n")
