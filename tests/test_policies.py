@@ -154,11 +154,17 @@ def test_split_alone_hugs_what_is_done_then_follows_its_heading():
         assert p.choose(view(fresh, (0, 0))) == want
 
 
+def visited_among_open(here) -> RobotMap:
+    """A map of one visited vertex with its six neighbours open."""
+    m = RobotMap()
+    m.mark(here, VISITED)
+    for w in neighbours(here):
+        m.mark(w, OPEN)
+    return m
+
+
 def test_split_heads_away_from_q_the_teams_centre():
-    fresh = RobotMap()
-    fresh.mark((2, 1), VISITED)
-    for w in neighbours((2, 1)):
-        fresh.mark(w, OPEN)
+    fresh = visited_among_open((2, 1))
     p = policy.make("split", np.random.default_rng(0), 1)
     p.choose(view(fresh, (2, 1), others={2: GRID.vertex((3, 1))}))
     x, y = GRID.vertex((2, 1))
@@ -169,10 +175,7 @@ def test_split_heads_away_from_q_the_teams_centre():
 
 
 def test_split_on_q_heads_away_from_the_robots_it_perceived():
-    fresh = RobotMap()
-    fresh.mark((0, 0), VISITED)
-    for w in neighbours((0, 0)):
-        fresh.mark(w, OPEN)
+    fresh = visited_among_open((0, 0))
     p = policy.make("split", np.random.default_rng(0), 1)
     p.choose(view(fresh, (0, 0), others={2: GRID.vertex((-1, 0)), 3: GRID.vertex((-1, 1))}))
     assert abs(p.heading - np.deg2rad(-30)) < 1e-9     # away from their centroid

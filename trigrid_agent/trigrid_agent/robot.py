@@ -43,6 +43,7 @@ from .robot_map import PeerLedger, RobotMap
 
 ON_VERTEX = 1e-3  # a robot within this many sides of a vertex stands on it
 SNAP = 0.25       # a received map vertex further than this (sides) from ours is discarded
+MODES = ("search", "patrol")
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,8 @@ class RobotParams:
     team_size: int = param(3, "robots in the team (one robot needs no neighbours)", 1, 200)
     policy: str = param("paper", "stage-2 policy: " + ", ".join(policy.POLICIES))
     max_delay: int = param(0, "radio delay in steps the robot must be ready to decode", 0, 1000)
+    mode: str = param("search", "search: stop when nothing unvisited is known (eq. 5); "
+                      "patrol: never stop (eq. 4 alone)")
 
     def __post_init__(self) -> None:
         if not self.side > 0:  # "not >" also refuses NaN
@@ -72,6 +75,8 @@ class RobotParams:
         if self.isolation_steps < 1:
             raise ValueError("isolation_steps must be at least 1")
         policy.check(self.policy)
+        if self.mode not in MODES:
+            raise ValueError(f"unknown mode {self.mode!r}: choose one of {', '.join(MODES)}")
 
 
 @dataclass
@@ -210,6 +215,10 @@ class Robot:
         view = policy.View(here, tuple(candidates), self.robot_map, grid, tuple(unreachable),
                            others, self._claims(decoded), obs.step)
         nxt = self.policy.choose(view)
+        if nxt is None and self.params.mode == "patrol" and candidates:
+            # patrolling has no stop rule: with nothing unvisited known, a random neighbour
+            # (eq. 4 without eq. 5), drawn from the robot's own stream like every choice
+            nxt = sorted(candidates)[int(self.rng.integers(len(candidates)))]
         self.stopped = nxt is None
         return pos if nxt is None else grid.vertex(nxt)
 

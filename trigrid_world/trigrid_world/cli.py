@@ -83,7 +83,8 @@ OPTION_FIELDS = {
     "sensing_range": "sensing_range", "comm_range": "comm_range", "max_steps": "max_steps",
     "frames": "frames", "consensus_tolerance": "consensus_tolerance",
     "agree_steps": "agree_steps", "isolation_steps": "isolation_steps",
-    "message_loss": "message_loss", "comm_delay": "comm_delay",
+    "message_loss": "message_loss", "comm_delay": "comm_delay", "mode": "mode",
+    "patrol_steps": "patrol_steps",
 }
 
 
@@ -107,6 +108,8 @@ def params_from_args(args: argparse.Namespace) -> RunParams:
     params = RunParams.from_mapping(base)
     given = {f: getattr(args, opt) for opt, f in OPTION_FIELDS.items()
              if getattr(args, opt, None) is not None}
+    if "patrol_steps" in given and given["patrol_steps"] < 1:
+        raise UsageError(f"--patrol-steps must be positive, got {given['patrol_steps']}")
     for key in ("side", "sensing_range", "comm_range"):
         if key in given and not given[key] > 0:  # also catches NaN
             flag = "--" + key.replace("_", "-")
@@ -256,6 +259,10 @@ def _print_summary(s: dict, out: Path) -> None:
         ratio = f", search / bound = {s['lb_ratio']:.2f}" if s.get("lb_ratio") else ""
         print(f"  lower bound {s['lower_bound']} steps{ratio}; radio "
               f"{s.get('radio_bytes_per_robot_step', 0):.0f} bytes per robot per step")
+    if s.get("mode") == "patrol" and s.get("idleness_average") is not None:
+        print(f"  patrol over {s['patrol_steps']} steps: idleness average "
+              f"{s['idleness_average']:.1f} ({s['idleness_average_norm']:.2f} x |T^|/n), worst "
+              f"{s['idleness_worst']} ({s['idleness_worst_norm']:.2f} x |T^|/n)")
     print(f"  path lengths: {', '.join(f'{x:.1f}' for x in s['path_lengths'])}")
     print(f"  wrote {out / 'summary.json'}" + (f", the bag {s['bag']}" if s.get("bag") else "")
           + (f" and {s['trajectories_png']}" if s.get("trajectories_png") else ""))
@@ -499,6 +506,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--policy", choices=POLICIES,
                      help=f"stage-2 policy: {', '.join(POLICIES)} (default paper)")
     run.add_argument("--max-steps", dest="max_steps", type=int, help="give up after K steps")
+    run.add_argument("--mode", choices=["search", "patrol"],
+                     help="search (the stop rule, eq. 5; default) or patrol (no stop rule: "
+                     "the run goes on --patrol-steps after T^ was first covered)")
+    run.add_argument("--patrol-steps", dest="patrol_steps", type=int,
+                     help="patrol: steps after first coverage (default 20 ceil(|T^|/n))")
     run.add_argument("--map-timeout", type=float, default=10.0,
                      help="seconds to wait for the map with --map topic:/map (default 10)")
     run.add_argument("--frames", choices=["private", "shared"],

@@ -38,6 +38,9 @@ class RunParams:
         10, "stage-1 steps hearing nobody before a robot freezes its own grid", 1, 100000)
     message_loss: float = param(0.0, "probability that the radio drops a message", 0.0, 1.0)
     comm_delay: int = param(0, "radio delay in steps", 0, 1000)
+    mode: str = param("search", "search (stop rule, eq. 5) or patrol (no stop rule)")
+    patrol_steps: int = param(0, "patrol: steps after T^ was first covered; 0: 20 ceil(|T^|/n)",
+                              0, 10_000_000)
 
     def __post_init__(self) -> None:
         # Checked here, not only when robots are built, so that a world node started with an
@@ -84,6 +87,8 @@ class RunParams:
             seed=self.seed,
             frames=self.frames,
             max_steps=self.max_steps,
+            mode=self.mode,
+            patrol_steps=self.patrol_steps,
             message_loss=self.message_loss,
             comm_delay=self.comm_delay,
         )
@@ -104,6 +109,7 @@ class RunParams:
                 team_size=self.robots,
                 policy=self.policy,
                 max_delay=self.comm_delay,
+                mode=self.mode,
             )
         except ValueError as exc:
             raise MapError(str(exc)) from None

@@ -9,6 +9,7 @@ same order, which is why they produce the same run.
 
 from __future__ import annotations
 
+import heapq
 import math
 from collections import deque
 from dataclasses import dataclass, field
@@ -33,6 +34,7 @@ from trigrid_agent.messages import (
 from .mapfile import MapError, WorldMap
 
 FRAMES = ("private", "shared")
+MODES = ("search", "patrol")
 COVER_TOL = 1e-2  # a robot within this many sides of a vertex of T^ has visited it
 # Robots on an agreed grid stand within about consensus_tolerance * diameter of its vertices,
 # so sensing and move lengths allow this slack (in sides) rather than exact distances.
@@ -50,8 +52,14 @@ class WorldConfig:
     max_steps: int = 20000
     message_loss: float = 0.0
     comm_delay: int = 0
+    mode: str = "search"
+    patrol_steps: int = 0     # patrol: the window after first coverage; 0: 20 ceil(|T^|/n)
 
     def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise MapError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+        if self.patrol_steps < 0:
+            raise MapError(f"patrol_steps must be positive, got {self.patrol_steps}")
         if not 1 <= self.robots <= MAX_ROBOTS:
             raise MapError(f"robots must be between 1 and {MAX_ROBOTS}, got {self.robots}")
         if self.seed < 0:
@@ -224,7 +232,16 @@ class World:
         self.visited: set[Label] = set()
         self.visits: dict[int, set[Label]] = {i: set() for i in self.robot_ids}
         self.first_visits: dict[int, int] = {i: 0 for i in self.robot_ids}
-        self._pending_visits: list[tuple[int, XY]] = []
+        self._pending_visits: list[tuple[int, XY, int]] = []   # robot, where, at step
+        # patrol: each vertex's last visit by any robot, their sum (for the mean idleness)
+        # and a heap of (last visit, vertex) with stale entries skipped (for the worst)
+        self.last_visit: dict[Label, int] = {}
+        self._last_sum = 0
+        self._oldest: list[tuple[int, Label]] = []
+        self.patrol_end: int | None = None
+        self._idle_sum = 0.0
+        self._idle_worst = 0
+        self._idle_steps = 0
         self._stopped_run = 0
         # Caches, all exact: a step asks for each robot's neighbours twice (observation,
         # relay); a robot on an agreed grid senses the same few vertices from the same
@@ -385,7 +402,7 @@ class World:
         self.moved[i] = ok
         self.trajectory[i].append(self.positions[i])
         if status.stage == SEARCH:
-            self._pending_visits.append((i, self.positions[i]))
+            self._pending_visits.append((i, self.positions[i], self.k + 1))
 
     def _segment_in_w(self, p: XY, t: XY) -> bool:
         key = (p, t)
@@ -401,7 +418,7 @@ class World:
             self.consensus_steps = self.k
             self._build_vertex_set()
         if self.reference is not None:
-            for i, p in self._pending_visits:
+            for i, p, at in self._pending_visits:
                 lb = self.reference.label(p)
                 v = self.reference.vertex(lb)
                 near = math.hypot(v[0] - p[0], v[1] - p[1]) <= COVER_TOL * self.wmap.side
@@ -410,11 +427,24 @@ class World:
                     if lb not in self.visited:
                         self.visited.add(lb)
                         self.first_visits[i] += 1
+                    self._last_sum += at - self.last_visit.get(lb, 0)
+                    self.last_visit[lb] = at
+                    heapq.heappush(self._oldest, (at, lb))
             self._pending_visits.clear()
             if self.complete_step is None and self.visited >= self.vertices:
                 self.complete_step = self.k
-                self._end("complete")
-                return
+                if self.config.mode != "patrol":
+                    self._end("complete")
+                    return
+                n = max(1, len(self.live))
+                window = self.config.patrol_steps or 20 * math.ceil(len(self.vertices) / n)
+                self.patrol_end = self.k + window
+            elif self.patrol_end is not None:
+                self._patrol_score()
+                if self.k >= self.patrol_end:
+                    self._end(f"patrol window of {self.patrol_end - self.complete_step} "
+                              "steps done")
+                    return
         if self.live and all(self.stopped[i] for i in self.live):
             self._stopped_run += 1
         else:
@@ -425,6 +455,30 @@ class World:
             self._end("every robot was lost")
         elif self.k >= self.config.max_steps:
             self._end(f"max_steps ({self.config.max_steps}) reached")
+
+    def _patrol_score(self) -> None:
+        """Idleness now: per vertex, steps since any robot last visited it."""
+        n = len(self.vertices)
+        self._idle_sum += self.k - self._last_sum / n     # mean over the vertices
+        while self._oldest and self.last_visit[self._oldest[0][1]] != self._oldest[0][0]:
+            heapq.heappop(self._oldest)                    # a vertex visited again since
+        self._idle_worst = max(self._idle_worst, self.k - self._oldest[0][0])
+        self._idle_steps += 1
+
+    def idleness(self) -> dict[str, float | None]:
+        """Average and worst idleness over the patrol window, raw and per |T^|/n."""
+        if self.config.mode != "patrol":
+            return {}
+        keys = ("idleness_average", "idleness_worst", "idleness_average_norm",
+                "idleness_worst_norm")
+        if not self._idle_steps:
+            return dict.fromkeys(keys) | {"patrol_steps": 0}
+        avg = self._idle_sum / self._idle_steps
+        unit = len(self.vertices) / max(1, self.config.robots)
+        return {"idleness_average": round(avg, 6), "idleness_worst": self._idle_worst,
+                "idleness_average_norm": round(avg / unit, 6),
+                "idleness_worst_norm": round(self._idle_worst / unit, 6),
+                "patrol_steps": self._idle_steps}
 
     def _agreed(self) -> bool:
         """Stage 1 is over: every live robot is in stage 2, all on one grid."""
@@ -542,4 +596,5 @@ class World:
             "radio_map_share": (round(self.radio_map_bytes / self.radio_bytes, 4)
                                 if self.radio_bytes else 0.0),
             "grid_heading_spread": self.grid_spread(),
-        }
+            "mode": self.config.mode,
+        } | self.idleness()
