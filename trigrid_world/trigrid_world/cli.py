@@ -7,13 +7,9 @@ stderr and exit code 2, before anything is written or started.
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import shutil
-import signal
 import sys
 import tempfile
-import threading
 import time
 from dataclasses import fields, replace
 from pathlib import Path
@@ -23,69 +19,19 @@ import yaml
 
 from trigrid_agent.policy import POLICIES
 from trigrid_agent.policy import check as check_policy
-from trigrid_agent.signals import StopSignal
 
 from . import map_topic
+from .errors import EXIT_USAGE, RunError, UsageError
 from .mapfile import MapError, embedded_maps
 from .params import RunParams
-
-EXIT_USAGE = 2
-
-
-class UsageError(Exception):
-    """A problem with what the user asked for (exit 2)."""
-
-
-class RunError(Exception):
-    """The run itself broke (exit 1)."""
-
-
-# ------------------------------------------------------------------ progress
-class ProgressLine:
-    """One status line on stderr: redrawn on a terminal, every few seconds in a log."""
-
-    def __init__(self, quiet: bool = False) -> None:
-        self.quiet = quiet
-        self.tty = sys.stderr.isatty()
-        self._last = 0.0
-        self._shown = False
-
-    def show(self, p: dict) -> None:
-        """Show World.progress() (or the JSON line a world process prints of it)."""
-        self.update(int(p["step"]), int(p["stage2"]), int(p["robots"]), float(p["coverage"]))
-
-    def update(self, step: int, stage2: int, robots: int, coverage: float) -> None:
-        if self.quiet:
-            return
-        now = time.monotonic()
-        if now - self._last < (0.1 if self.tty else 5.0):
-            return
-        self._last = now
-        stage = "consensus" if stage2 < robots else "search"
-        text = (f"step {step:5d} | {stage:9s} | stage 2: {stage2}/{robots} robots | "
-                f"coverage {100 * coverage:5.1f}%")
-        if self.tty:
-            sys.stderr.write("\r" + text)
-            self._shown = True
-        else:
-            sys.stderr.write(text + "\n")
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        if self._shown:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
-
+from .progress import ProgressLine
+from .runners import run_direct, run_in_process, run_processes
 
 # ------------------------------------------------------------------- params
-OPTION_FIELDS = {
-    "map": "map", "robots": "robots", "seed": "seed", "policy": "policy", "side": "side",
-    "sensing_range": "sensing_range", "comm_range": "comm_range", "max_steps": "max_steps",
-    "frames": "frames", "consensus_tolerance": "consensus_tolerance",
-    "agree_steps": "agree_steps", "isolation_steps": "isolation_steps",
-    "message_loss": "message_loss", "comm_delay": "comm_delay", "mode": "mode",
-    "patrol_steps": "patrol_steps",
-}
+# the run options that set a RunParams field of the same name
+OPTIONS = ("map", "robots", "seed", "policy", "side", "sensing_range", "comm_range",
+           "max_steps", "frames", "consensus_tolerance", "agree_steps", "isolation_steps",
+           "message_loss", "comm_delay", "mode", "patrol_steps")
 
 
 def params_from_args(args: argparse.Namespace) -> RunParams:
@@ -106,8 +52,7 @@ def params_from_args(args: argparse.Namespace) -> RunParams:
         names = {f.name for f in fields(RunParams)}
         base = {k: v for k, v in doc.items() if k in names}
     params = RunParams.from_mapping(base)
-    given = {f: getattr(args, opt) for opt, f in OPTION_FIELDS.items()
-             if getattr(args, opt, None) is not None}
+    given = {f: getattr(args, f) for f in OPTIONS if getattr(args, f, None) is not None}
     if "patrol_steps" in given and given["patrol_steps"] < 1:
         raise UsageError(f"--patrol-steps must be positive, got {given['patrol_steps']}")
     for key in ("side", "sensing_range", "comm_range"):
@@ -229,11 +174,11 @@ def cmd_run(args: argparse.Namespace) -> int:
               f"ws://127.0.0.1:{live} (and docs/foxglove-layout.json)", file=sys.stderr,
               flush=True)
     if args.engine == "direct":
-        summary = _run_direct(params, out, progress, live, args.live_rate)
+        summary = run_direct(params, out, progress, live, args.live_rate)
     elif args.in_process:
-        summary = _run_in_process(params, out, progress, args.step_timeout, live)
+        summary = run_in_process(params, out, progress, args.step_timeout, live)
     else:
-        summary = _run_processes(params, out, progress, args.step_timeout, live)
+        summary = run_processes(params, out, progress, args.step_timeout, live)
     progress.close()
     if summary is None:
         return 1
@@ -266,214 +211,6 @@ def _print_summary(s: dict, out: Path) -> None:
     print(f"  path lengths: {', '.join(f'{x:.1f}' for x in s['path_lengths'])}")
     print(f"  wrote {out / 'summary.json'}" + (f", the bag {s['bag']}" if s.get("bag") else "")
           + (f" and {s['trajectories_png']}" if s.get("trajectories_png") else ""))
-
-
-def _write_summary(out: Path, summary: dict) -> None:
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
-
-
-def _run_direct(params: RunParams, out: Path, progress: ProgressLine, live_port: int = 0,
-                live_rate: float = 10.0) -> dict:
-    from . import engine
-    from .run_record import DirectRecorder, run_topics, type_name
-
-    t0 = time.monotonic()
-    world, robots = engine.build(params)
-    live = None
-    if live_port:
-        from .live import LiveView
-
-        live = LiveView(live_port, [(n, type_name(t)) for n, t, _ in run_topics(
-            world.robot_ids)])
-    recorder = DirectRecorder(out / "bag", world, params, live)
-    stop = StopSignal()
-    try:
-        while not world.done and not stop:
-            started = time.monotonic()
-            ex = engine.step(world, robots)
-            recorder.step(world, ex.observations, ex.inboxes, ex.replies)
-            progress.show(world.progress())
-            if live is not None:    # paced, so that a viewer sees the search happen
-                time.sleep(max(0.0, 1.0 / live_rate - (time.monotonic() - started)))
-    finally:
-        stop.restore()
-        if live is not None:
-            live.close()
-    summary = world.summary() | {"policy": params.policy, "bag": str(out / "bag"),
-                                 "engine": "direct",
-                                 "wall_time_s": round(time.monotonic() - t0, 3),
-                                 "params": json.loads(params.to_json()),
-                                 "interrupted": bool(stop)}
-    if stop:
-        summary |= {"end_reason": f"interrupted by {stop.name} at step {world.k}",
-                    "exit_code": stop.exit_code}
-    recorder.close(summary)
-    _write_summary(out, summary)
-    return summary
-
-
-def _run_in_process(params: RunParams, out: Path, progress: ProgressLine,
-                    step_timeout: float, live_port: int = 0) -> dict | None:
-    from .launcher import agent_parameters, private_domain, ros_env
-
-    with private_domain() as domain:
-        os.environ.update(ros_env(domain))
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-
-        from trigrid_agent.agent_node import AgentNode
-
-        from .world_node import WorldNode
-
-        def on_step(world) -> None:
-            progress.show(world.progress())
-
-        from rclpy.signals import SignalHandlerOptions
-
-        ctx = rclpy.Context()
-        rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
-        stop = StopSignal()
-        nodes = []
-        try:
-            world = WorldNode(params, out, context=ctx, progress=on_step, live_port=live_port)
-            world.step_timeout = step_timeout
-            nodes.append(world)
-            apar = agent_parameters(params)
-            nodes += [AgentNode(i, context=ctx, **apar) for i in world.world.robot_ids]
-            executor = SingleThreadedExecutor(context=ctx)
-            for n in nodes:
-                executor.add_node(n)
-            while not world.finished and not stop:
-                executor.spin_once(timeout_sec=0.1)
-            if stop:
-                world.interrupt(stop.name)
-                assert world.summary is not None
-                return world.summary | {"exit_code": stop.exit_code}
-            if world.error:
-                raise UsageError(world.error)
-            return world.summary
-        finally:
-            stop.restore()
-            for n in nodes:
-                if isinstance(n, WorldNode):
-                    n.close()
-                n.destroy_node()
-            ctx.try_shutdown()
-
-
-def _run_processes(params: RunParams, out: Path, progress: ProgressLine,
-                   step_timeout: float, live_port: int = 0) -> dict | None:
-    import subprocess
-
-    from .launcher import (
-        ProcessGroup,
-        agent_command,
-        private_domain,
-        ros_env,
-        world_command,
-        write_parameter_file,
-    )
-
-    out = out.resolve()  # children find their parameters, and are found, by this path
-    made_out = not out.exists()
-    out.mkdir(parents=True, exist_ok=True)
-    param_file = out / "params.yaml"
-    write_parameter_file(param_file, params, out, step_timeout, live_port)
-    group = ProcessGroup()
-    stop = StopSignal()
-    try:
-        with private_domain() as domain:
-            env = ros_env(domain)
-            logs = out / "logs"
-            for i in range(1, params.robots + 1):
-                group.start(f"robot_{i}", agent_command(param_file, i), env,
-                            logs / f"robot_{i}.log")
-            world = group.start("world", world_command(param_file), env, logs / "world.log",
-                                stdout=subprocess.PIPE)
-
-            def pump() -> None:
-                assert world.stdout is not None
-                for line in world.stdout:
-                    try:
-                        p = json.loads(line)
-                    except ValueError:
-                        continue
-                    clock_started.set()
-                    progress.show(p)
-
-            clock_started = threading.Event()
-            reader = threading.Thread(target=pump, daemon=True)
-            reader.start()
-            while world.poll() is None and not stop:
-                time.sleep(0.1)
-                if not clock_started.is_set():
-                    # A robot that dies before the clock starts would keep the world waiting
-                    # for ready_timeout: say so now instead.
-                    dead = [n for n, p in group.procs.items()
-                            if n != "world" and p.poll() is not None]
-                    if dead:
-                        group.stop()
-                        log = logs / f"{dead[0]}.log"
-                        tail = log.read_text(errors="replace").strip().splitlines()
-                        raise RunError(f"{dead[0]} exited with code "
-                                       f"{group.procs[dead[0]].returncode} before the run "
-                                       f"started: {tail[-1] if tail else 'no output'} ({log})")
-            if stop:
-                # Pass the signal on: the world finishes the bag and writes a summary that
-                # names it; the robots are stopped after.
-                group.signal("world", stop.signum or signal.SIGINT)
-                try:
-                    world.wait(timeout=3.0)
-                except subprocess.TimeoutExpired:
-                    pass
-            reader.join(timeout=2)
-            if not stop and world.poll() == EXIT_USAGE:
-                group.stop()  # the world refused the run: the robots have nothing to wait for
-            elif not stop and not group.wait(10.0):
-                group.stop()
-            code = world.poll()
-    finally:
-        group.stop()
-        stop.restore()
-    summary_path = out / "summary.json"
-    if stop:
-        summary = json.loads(summary_path.read_text()) if summary_path.exists() else {
-            "map": params.map, "robots": params.robots, "seed": params.seed, "vertices": 0,
-            "consensus_steps": None, "search_steps": None, "complete": False,
-            "path_lengths": [], "bag": str(out / "bag")}
-        summary |= {"interrupted": True, "exit_code": stop.exit_code,
-                    "end_reason": summary.get("end_reason") or f"interrupted by {stop.name}"}
-        return summary
-    if not summary_path.exists() and code == EXIT_USAGE:
-        # Bad input the world found (robots with another policy): one line, nothing kept.
-        lines = (out / "logs" / "world.log").read_text(errors="replace").strip().splitlines()
-        said = [ln.removeprefix("world: ") for ln in lines if ln.startswith("world: ")]
-        _discard(out, made_out)
-        raise UsageError(said[-1] if said else (lines[-1] if lines else "the world refused "
-                                                "the run"))
-    if not summary_path.exists():
-        if code is not None and code < 0:
-            raise RunError(f"the world process died of signal {-code}; what it recorded is in "
-                           f"{out / 'bag'}: trigrid inspect it, or trigrid recover it")
-        tail = (out / "logs" / "world.log").read_text(errors="replace").strip().splitlines()
-        raise RunError(f"the world exited with code {code} and no summary: "
-                         f"{tail[-1] if tail else 'no output'} (logs in {out / 'logs'})")
-    return json.loads(summary_path.read_text())
-
-
-def _discard(out: Path, made: bool) -> None:
-    """Remove what a refused run wrote: the directory if we made it, else its contents."""
-    import shutil
-
-    if made:
-        shutil.rmtree(out, ignore_errors=True)
-        return
-    for child in out.iterdir():
-        if child.is_dir() and not child.is_symlink():
-            shutil.rmtree(child, ignore_errors=True)
-        else:
-            child.unlink(missing_ok=True)
 
 
 # ------------------------------------------------------------------ parser
