@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 from collections.abc import Iterator
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 
@@ -31,6 +33,15 @@ def ros_context() -> Iterator[object]:
             ctx.try_shutdown()
             os.environ.clear()
             os.environ.update(saved)
+
+
+def bench_module(name: str) -> ModuleType:
+    """A script of bench/ imported as a module, so tests can call its functions."""
+    spec = importlib.util.spec_from_file_location(f"bench_{name}", ROOT / "bench" / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def write_map(path: Path, text: str) -> Path:

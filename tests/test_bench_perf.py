@@ -4,24 +4,20 @@ it measured (the direct engine's figures match a run made here)."""
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import subprocess
 import sys
 
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, bench_module
 from trigrid_world import engine
 from trigrid_world.params import RunParams
 
 
 @pytest.fixture(scope="module")
 def perf():
-    spec = importlib.util.spec_from_file_location("bench_perf", ROOT / "bench" / "perf.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return bench_module("perf")
 
 
 def test_scaled_offices_hold_about_the_asked_vertices(perf, tmp_path):

@@ -4,14 +4,13 @@ medians count incomplete runs as infinitely long."""
 from __future__ import annotations
 
 import csv
-import importlib.util
 import math
 import subprocess
 import sys
 
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, bench_module
 from trigrid_world import engine
 from trigrid_world.mapfile import parse
 from trigrid_world.params import RunParams
@@ -19,10 +18,7 @@ from trigrid_world.params import RunParams
 
 @pytest.fixture(scope="module")
 def bench():
-    spec = importlib.util.spec_from_file_location("bench_policies", ROOT / "bench" / "policies.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return bench_module("policies")
 
 
 def read(path):

@@ -19,7 +19,7 @@ from trigrid_msgs import msg as tm
 
 from . import convert, topics
 from .messages import RobotStatus
-from .parameters import declare_all, descriptor
+from .parameters import declare, declare_all
 from .robot import Robot, RobotParams
 from .signals import StopSignal
 
@@ -34,12 +34,9 @@ class AgentNode(Node):
         super().__init__("agent", namespace=ns, context=context)
         # the run's time is its step clock (/clock, step k = k s): stamps and logs follow it
         self.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
-        p: dict[str, object] = {}
-        for name, (default, text, lo, hi) in IDENTITY.items():
-            value = robot_id if name == "robot_id" and robot_id is not None else overrides.get(
-                name, default)
-            self.declare_parameter(name, value, descriptor(name, default, text, lo, hi))
-            p[name] = self.get_parameter(name).value
+        given = overrides | ({"robot_id": robot_id} if robot_id is not None else {})
+        p = {name: declare(self, name, default, text, lo, hi, given.get(name))
+             for name, (default, text, lo, hi) in IDENTITY.items()}
         p |= declare_all(self, RobotParams, overrides)
         rid = int(p["robot_id"])
         if rid < 1:

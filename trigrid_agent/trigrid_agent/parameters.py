@@ -10,7 +10,7 @@ it runs.
 
 from __future__ import annotations
 
-from dataclasses import Field, field, fields
+from dataclasses import field, fields
 from typing import Any
 
 
@@ -41,20 +41,25 @@ def descriptor(name: str, value: object, description: str, lo: float | None = No
     return d
 
 
-def field_descriptor(f: Field) -> Any:
-    lo, hi = f.metadata.get("range", (None, None))
-    return descriptor(f.name, f.default, f.metadata.get("description", ""), lo, hi)
+def declare(node: Any, name: str, default: object, description: str,
+            lo: float | None = None, hi: float | None = None, value: object = None) -> object:
+    """Declare one parameter on `node`, typed after `default`, with its descriptor; `value`
+    (if given) is the initial value, which a parameter file or -p still overrides. The value
+    the node ends up with."""
+    if value is None:
+        value = default
+    if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    node.declare_parameter(name, value, descriptor(name, default, description, lo, hi))
+    return node.get_parameter(name).value
 
 
 def declare_all(node: Any, cls: type, values: dict[str, object]) -> dict[str, object]:
     """Declare every field of dataclass `cls` on `node` (value from `values`, else the
-    field's default) with its descriptor; the declared values, by name."""
+    field's default) with its description and range; the declared values, by name."""
     out = {}
     for f in fields(cls):
-        value = values.get(f.name, f.default)
-        if isinstance(f.default, float) and isinstance(value, int) \
-                and not isinstance(value, bool):
-            value = float(value)
-        node.declare_parameter(f.name, value, field_descriptor(f))
-        out[f.name] = node.get_parameter(f.name).value
+        lo, hi = f.metadata.get("range", (None, None))
+        out[f.name] = declare(node, f.name, f.default, f.metadata.get("description", ""),
+                              lo, hi, values.get(f.name))
     return out

@@ -19,6 +19,7 @@ import yaml
 
 from trigrid_agent.policy import POLICIES
 from trigrid_agent.policy import check as check_policy
+from trigrid_agent.robot import MODES
 
 from . import map_topic
 from .errors import EXIT_USAGE, RunError, UsageError
@@ -243,7 +244,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--policy", choices=POLICIES,
                      help=f"stage-2 policy: {', '.join(POLICIES)} (default paper)")
     run.add_argument("--max-steps", dest="max_steps", type=int, help="give up after K steps")
-    run.add_argument("--mode", choices=["search", "patrol"],
+    run.add_argument("--mode", choices=MODES,
                      help="search (the stop rule, eq. 5; default) or patrol (no stop rule: "
                      "the run goes on --patrol-steps after T^ was first covered)")
     run.add_argument("--patrol-steps", dest="patrol_steps", type=int,

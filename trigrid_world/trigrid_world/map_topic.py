@@ -26,6 +26,11 @@ def is_topic(spec: str | None) -> bool:
     return bool(spec) and str(spec).startswith(PREFIX)
 
 
+def _file_name(topic: str) -> str:
+    """/a/map -> a_map: the received map's name and file stem."""
+    return topic.strip("/").replace("/", "_") or "map"
+
+
 def grid_values(width: int, height: int, resolution: float, x: float, y: float,
                 qz: float, qw: float, data: list[int]) -> tuple[np.ndarray, float,
                                                                tuple[float, float, float]]:
@@ -88,14 +93,12 @@ def receive(spec: str, timeout: float) -> str:
         w = occupancy.free_region(values, res, pose)
     except occupancy.OccupancyError as exc:
         raise MapError(str(exc)) from None
-    name = topic.strip("/").replace("/", "_")
-    return occupancy.to_map_yaml(w, name, occupancy.DEFAULT_SIDE, occupancy.DEFAULT_SENSING,
-                                 occupancy.DEFAULT_COMM)
+    return occupancy.to_map_yaml(w, _file_name(topic))
 
 
 def materialise(spec: str, timeout: float, directory: Path) -> Path:
     """Receive the map and write it to a file in `directory`; the file's path."""
     text = receive(spec, timeout)
-    path = directory / f"{spec[len(PREFIX):].strip('/').replace('/', '_') or 'map'}.yaml"
+    path = directory / f"{_file_name(spec[len(PREFIX):])}.yaml"
     path.write_text(text)
     return path

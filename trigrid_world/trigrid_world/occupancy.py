@@ -183,7 +183,8 @@ def free_region(values: np.ndarray, resolution: float,
     return w
 
 
-def to_map_yaml(w: Polygon, name: str, side: float, sensing: float, comm: float) -> str:
+def to_map_yaml(w: Polygon, name: str, side: float = DEFAULT_SIDE,
+                sensing: float = DEFAULT_SENSING, comm: float = DEFAULT_COMM) -> str:
     """trigrid's polygon map format for W: its outline as the boundary, its holes as
     obstacles (a valid polygon's holes touch nothing but at single points)."""
     ring = [[float(x), float(y)] for x, y in list(w.exterior.coords)[:-1]]
@@ -197,4 +198,4 @@ def nav2_to_map_yaml(data: dict, origin: str) -> str:
     values, res, pose = read_nav2(data, origin)
     w = free_region(values, res, pose)
     name = Path(origin.removeprefix("embedded:")).stem
-    return to_map_yaml(w, name, DEFAULT_SIDE, DEFAULT_SENSING, DEFAULT_COMM)
+    return to_map_yaml(w, name)

@@ -52,9 +52,23 @@ def run_topics(robot_ids: list[int]) -> list[tuple[str, type, object]]:
     return out
 
 
-def scene_messages(world: World, visits: scene.VisitTracker) -> list[tuple[str, object]]:
-    """(topic, message) of the viewer's scene after the world's latest step."""
-    out: list[tuple[str, object]] = [(scene.SCENE, scene.step_markers(world, visits.new(world)))]
+def live_view(port: int, robot_ids: list[int]) -> LiveView:
+    """The live view of a run with these robots, on 127.0.0.1:port."""
+    return LiveView(port, [(n, type_name(t)) for n, t, _ in run_topics(robot_ids)])
+
+
+def opening_messages(world: World, params: RunParams) -> list[tuple[str, object]]:
+    """(topic, message) a run starts with, before its first step: its parameters and map."""
+    return [(topics.RUN_INFO, run_info_msg(world, params)),
+            (scene.SCENE_MAP, scene.map_markers(world))]
+
+
+def step_messages(world: World, visits: scene.VisitTracker) -> list[tuple[str, object]]:
+    """(topic, message) of the world after its latest step: ground truth, then the viewer's
+    scene."""
+    out: list[tuple[str, object]] = [
+        (topics.WORLD_STATE, world_state_msg(world)),
+        (scene.SCENE, scene.step_markers(world, visits.new(world)))]
     if world.k % scene.KEYFRAME == 0:   # the latched map again, for live viewers joining late
         out.append((scene.SCENE_MAP, scene.map_markers(world)))
     out += [(scene.pose_topic(i), p) for i, p in scene.poses(world).items()]
@@ -133,8 +147,8 @@ class DirectRecorder:
         self._k = 0
         for name, mtype, qos in run_topics(world.robot_ids):
             self.bag.add_topic(name, type_name(mtype), qos)
-        self._write(topics.RUN_INFO, run_info_msg(world, params))
-        self._write(scene.SCENE_MAP, scene.map_markers(world))
+        for name, msg in opening_messages(world, params):
+            self._write(name, msg)
         self._visits = scene.VisitTracker()
 
     def _write(self, name: str, msg: object) -> None:
@@ -157,8 +171,7 @@ class DirectRecorder:
             self._write(topics.outbox(i), convert.batch_to_msg(r.move.step, i, list(r.outbox)))
             self._write(topics.state(i), convert.status_to_msg(r.status))
             self._write(topics.move(i), convert.move_to_msg(r.move))
-        self._write(topics.WORLD_STATE, world_state_msg(world))
-        for name, msg in scene_messages(world, self._visits):
+        for name, msg in step_messages(world, self._visits):
             self._write(name, msg)
 
     def close(self, summary: dict) -> None:

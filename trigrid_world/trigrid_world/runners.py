@@ -23,18 +23,13 @@ def write_summary(out: Path, summary: dict) -> None:
 
 
 def run_direct(params: RunParams, out: Path, progress: ProgressLine, live_port: int = 0,
-                live_rate: float = 10.0) -> dict:
+               live_rate: float = 10.0) -> dict:
     from . import engine
-    from .run_record import DirectRecorder, run_topics, type_name
+    from .run_record import DirectRecorder, live_view
 
     t0 = time.monotonic()
     world, robots = engine.build(params)
-    live = None
-    if live_port:
-        from .live import LiveView
-
-        live = LiveView(live_port, [(n, type_name(t)) for n, t, _ in run_topics(
-            world.robot_ids)])
+    live = live_view(live_port, world.robot_ids) if live_port else None
     recorder = DirectRecorder(out / "bag", world, params, live)
     stop = StopSignal()
     try:
@@ -63,7 +58,7 @@ def run_direct(params: RunParams, out: Path, progress: ProgressLine, live_port: 
 
 
 def run_in_process(params: RunParams, out: Path, progress: ProgressLine,
-                    step_timeout: float, live_port: int = 0) -> dict | None:
+                   step_timeout: float, live_port: int = 0) -> dict | None:
     from .launcher import agent_parameters, private_domain, ros_env
 
     with private_domain() as domain:
@@ -112,7 +107,7 @@ def run_in_process(params: RunParams, out: Path, progress: ProgressLine,
 
 
 def run_processes(params: RunParams, out: Path, progress: ProgressLine,
-                   step_timeout: float, live_port: int = 0) -> dict | None:
+                  step_timeout: float, live_port: int = 0) -> dict | None:
     import subprocess
 
     from .launcher import (

@@ -30,11 +30,11 @@ from trigrid_agent.messages import (
     SensedVertex,
     StepReply,
 )
+from trigrid_agent.robot import MODES
 
 from .mapfile import MapError, WorldMap
 
 FRAMES = ("private", "shared")
-MODES = ("search", "patrol")
 COVER_TOL = 1e-2  # a robot within this many sides of a vertex of T^ has visited it
 # Robots on an agreed grid stand within about consensus_tolerance * diameter of its vertices,
 # so sensing and move lengths allow this slack (in sides) rather than exact distances.

@@ -28,23 +28,22 @@ from rclpy.signals import SignalHandlerOptions
 
 from trigrid_agent import convert, topics
 from trigrid_agent.messages import StepReply
-from trigrid_agent.parameters import declare_all, descriptor
+from trigrid_agent.parameters import declare, declare_all
 from trigrid_agent.signals import StopSignal
 from trigrid_msgs import msg as tm
 
 from . import scene
-from .live import LiveView
 from .mapfile import MapError
 from .params import RunParams
 from .recorder import BagRecorder
 from .run_record import (
     clock_msg,
-    run_info_msg,
+    live_view,
+    opening_messages,
     run_topics,
-    scene_messages,
+    step_messages,
     summary_msg,
     type_name,
-    world_state_msg,
 )
 from .world import World
 
@@ -70,7 +69,7 @@ class WorldNode(Node):
             ("live_port", live_port, "> 0: serve the scene to Foxglove on this port",
              0, 65535),
         ):
-            self.declare_parameter(name, value, descriptor(name, value, text, lo, hi))
+            declare(self, name, value, text, lo, hi)
         self.params = RunParams.from_mapping(values)
         self.out_dir = Path(self.get_parameter("out_dir").value)
         self.step_timeout = float(self.get_parameter("step_timeout").value)
@@ -111,10 +110,9 @@ class WorldNode(Node):
             else:
                 self._pubs[name] = self.create_publisher(mtype, name, qos)
         port = int(self.get_parameter("live_port").value)
-        self.live = LiveView(port, [(n, type_name(t)) for n, t, _ in run_topics(
-            self.world.robot_ids)]) if port > 0 else None
-        self._send(topics.RUN_INFO, run_info_msg(self.world, self.params))
-        self._send(scene.SCENE_MAP, scene.map_markers(self.world))
+        self.live = live_view(port, self.world.robot_ids) if port > 0 else None
+        for name, msg in opening_messages(self.world, self.params):
+            self._send(name, msg)
         self._visits = scene.VisitTracker()
         # steady, not sim time: the world itself moves the step clock forward
         self._timer = self.create_timer(0.05, self._tick,
@@ -223,8 +221,7 @@ class WorldNode(Node):
             for i, r in self._replies.items() if i in self.world.live
         }
         self.world.advance(replies)
-        self._send(topics.WORLD_STATE, world_state_msg(self.world))
-        for name, msg in scene_messages(self.world, self._visits):
+        for name, msg in step_messages(self.world, self._visits):
             self._send(name, msg)
         self.bag.flush()  # a world killed now still leaves every finished chunk on disk
         if self.progress is not None:
