@@ -260,7 +260,8 @@ def csv_list(text: str, cast=str) -> list:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from trigrid_agent.policy import POLICIES, check
+    from trigrid_agent.policy import SEARCH_POLICIES as POLICIES
+    from trigrid_agent.policy import check
     from trigrid_world.mapfile import embedded_maps
     from trigrid_world.sweep import default_jobs
 
@@ -278,7 +279,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     try:
-        policies = [check(p) for p in csv_list(args.policies)]
+        policies = [check(p, "search") for p in csv_list(args.policies)]
         robots = sorted(set(csv_list(args.robots, int)))
     except ValueError as exc:
         raise SystemExit(f"policies.py: {exc}") from None

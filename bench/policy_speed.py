@@ -16,7 +16,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from trigrid_agent.policy import POLICIES
+from trigrid_agent.policy import SEARCH_POLICIES as POLICIES
 from trigrid_world import engine
 from trigrid_world.params import RunParams
 

@@ -8,8 +8,10 @@ maps:   missing file, empty file, not YAML, not a mapping, unknown key, no bound
         space split in two, a region too narrow for any grid vertex, too many grid vertices,
         grid/robots not mappings, non-positive or non-numeric side/ranges, rc < sqrt(3)*rs,
         starts outside W or inside an obstacle, two starts on one point, fewer starts than
-        robots
-options: --robots 0/-1/100000, --seed -1, --max-steps 0/huge, --message-loss 1.5,
+        robots, targets outside W, inside an obstacle or not points
+options: --targets -1/100000/two, --targets with --mode patrol, a patrol policy in a search,
+        --patrol-steps 0, --mode bogus, --robots 0/-1/100000, --seed -1, --max-steps 0/huge,
+        --message-loss 1.5,
         --comm-delay -1, --step-timeout 0, --consensus-tolerance 0/NaN/5, --agree-steps 0,
         --frames bogus, a non-integer --robots, an unknown option, a params file (plain or
         ROS) of the wrong shape, an output directory that is not empty
@@ -33,7 +35,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from trigrid_agent.policy import POLICIES
+from trigrid_agent.policy import POLICIES, SEARCH_POLICIES
 from trigrid_world import cli
 from trigrid_world.mapfile import MapError, parse
 
@@ -74,6 +76,9 @@ BAD_MAPS = {
     "start outside": _set(GOOD, ("start",), [[50, 50]]),
     "two starts on one point": _set(GOOD, ("start",), [[1, 1], [1, 1]]),
     "unknown key": _set(GOOD, ("colour",), "red"),
+    "target in obstacle": _set(GOOD, ("targets",), [[2.5, 2.5]]),
+    "target outside": _set(GOOD, ("targets",), [[1, 1], [50, 50]]),
+    "target not a point": _set(GOOD, ("targets",), [[1, "x"]]),
 }
 
 
@@ -113,6 +118,10 @@ def test_each_bad_map(case, tmp_path, capsys):
     ["--side", "0"], ["--sensing-range", "nan"], ["--comm-range", "-3"],
     ["--robots", "3", "--map", "/no/such/map.yaml"], ["--isolation-steps", "0"],
     ["--consensus-tolerance", "nan"], ["--consensus-tolerance", "5"],
+    ["--targets", "-1"], ["--targets", "100000"], ["--targets", "3", "--mode", "patrol"],
+    ["--mode", "patrol", "--patrol-steps", "0"], ["--mode", "bogus"],
+    ["--policy", "cycle"], ["--policy", "conscientious", "--mode", "search"],
+    ["--policy", "random"], ["--targets", "two"],
 ])
 def test_each_bad_option(args, tmp_path, capsys):
     code, err = run_cli(["run", "--out", str(tmp_path / "o"), *args], capsys)
@@ -172,8 +181,8 @@ def test_every_registered_policy_is_a_choice(tmp_path, capsys):
             pass
         out = capsys.readouterr().out
         assert all(p in out for p in POLICIES), out
-    ns = cli.build_parser().parse_args(["run", "--policy", POLICIES[-1]])
-    assert cli.params_from_args(ns).policy == POLICIES[-1]
+    ns = cli.build_parser().parse_args(["run", "--policy", SEARCH_POLICIES[-1]])
+    assert cli.params_from_args(ns).policy == SEARCH_POLICIES[-1]
     assert cli.parse_policies(",".join(POLICIES)) == list(POLICIES)
 
 

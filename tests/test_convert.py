@@ -17,6 +17,7 @@ from trigrid_agent.messages import (
     RadioMessage,
     RobotStatus,
     SensedVertex,
+    ValueFragment,
 )
 
 u32 = st.integers(0, 2**32 - 1)
@@ -26,18 +27,23 @@ stages = st.sampled_from([messages.CONSENSUS, messages.SEARCH])
 
 neighbour = st.builds(Neighbour, u32, f64, f64, st.booleans())
 sensed = st.builds(SensedVertex, f64, f64, st.booleans(), st.booleans())
+points = st.lists(st.tuples(f64, f64), max_size=3).map(tuple)
 observation = st.builds(Observation, u32, u32, f64, f64, st.booleans(),
                         st.lists(neighbour, max_size=4).map(tuple),
-                        st.lists(sensed, max_size=6).map(tuple), st.booleans())
+                        st.lists(sensed, max_size=6).map(tuple), st.booleans(), points)
 fragment = st.integers(0, 5).flatmap(lambda n: st.builds(
     MapFragment, st.lists(f64, min_size=n, max_size=n).map(tuple),
     st.lists(f64, min_size=n, max_size=n).map(tuple),
     st.lists(states, min_size=n, max_size=n).map(tuple)))
+visits = st.integers(0, 4).flatmap(lambda n: st.builds(
+    ValueFragment, st.lists(f64, min_size=n, max_size=n).map(tuple),
+    st.lists(f64, min_size=n, max_size=n).map(tuple),
+    st.lists(u32, min_size=n, max_size=n).map(tuple)))
 radio = st.builds(RadioMessage, u32, u32, u32, st.integers(-1, 2**40), stages, u32, f64, f64,
-                  f64, fragment, st.none() | st.tuples(f64, f64))
+                  f64, fragment, st.none() | st.tuples(f64, f64), visits, visits, points)
 move = st.builds(MoveCommand, u32, u32, f64, f64, f64, f64, f64)
 status = st.builds(RobotStatus, u32, u32, stages, st.booleans(), f64, f64, f64, f64, f64, u32,
-                   u32, u32, u32, st.sampled_from(["paper", "split", ""]))
+                   u32, u32, u32, st.sampled_from(["paper", "split", ""]), u32)
 
 
 def through_the_wire(msg):

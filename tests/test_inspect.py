@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from conftest import TRIGRID
-from trigrid_agent.policy import POLICIES
+from trigrid_agent.policy import SEARCH_POLICIES as POLICIES
 from trigrid_world.bagfile import BagError, read
 from trigrid_world.inspect import bound, inspect, report
 from trigrid_world.plots import coverage_compare_axes

@@ -6,12 +6,22 @@ from __future__ import annotations
 import json
 import math
 import subprocess
+from dataclasses import replace
 
+import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from conftest import TRIGRID
-from trigrid_agent.messages import SEARCH
+from trigrid_agent import policy
+from trigrid_agent.grid import NEIGHBOUR_OFFSETS, Grid
+from trigrid_agent.messages import SEARCH, VISITED
+from trigrid_agent.policy import View
+from trigrid_agent.policy.cycle import tour
+from trigrid_agent.robot_map import RobotMap
 from trigrid_world import engine
+from trigrid_world.mapfile import MapError
 from trigrid_world.params import RunParams
 
 
@@ -99,3 +109,159 @@ def test_bad_patrol_input_is_one_line_exit_2(tmp_path, args):
     assert r.returncode == 2
     assert len(r.stderr.strip().splitlines()) == 1 and "trigrid:" in r.stderr
     assert not out.exists()
+
+
+# ----------------------------------------------------------- patrol policies (part 2)
+def positions(params: RunParams) -> list:
+    trace: list = []
+    engine.run(params, lambda w, _e: trace.append(dict(w.positions)))
+    return trace
+
+
+def test_random_is_eq_4_without_eq_5_the_moves_paper_makes_in_a_patrol():
+    base = RunParams(map="corridors", robots=4, seed=6, mode="patrol", patrol_steps=60)
+    assert positions(replace(base, policy="random")) == positions(replace(base, policy="paper"))
+
+
+@pytest.mark.parametrize("name", ["random", "conscientious", "cycle"])
+def test_patrol_policies_refuse_a_search(name):
+    with pytest.raises(MapError, match="patrol"):
+        RunParams(policy=name)
+    RunParams(policy=name, mode="patrol")  # and are fine in a patrol
+
+
+def grid_map(cols: int, rows: int) -> RobotMap:
+    m = RobotMap()
+    for a in range(cols):
+        for b in range(rows):
+            m.mark((a, b), VISITED)
+    return m
+
+
+def test_conscientious_goes_where_the_last_visit_is_oldest():
+    m = grid_map(5, 5)
+    here = (2, 2)
+    cands = tuple(sorted((here[0] + da, here[1] + db) for da, db in NEIGHBOUR_OFFSETS))
+    visits = {c: 10 + i for i, c in enumerate(cands)}
+    oldest = cands[0]
+    for seed in range(10):
+        p = policy.make("conscientious", np.random.default_rng(seed), 1)
+        v = View(here, cands, m, Grid(0.0, 0.0, 0.0, 1.0), visits=visits)
+        assert p.choose(v) == oldest
+    # a neighbour never visited (0) is the oldest of all; ties are drawn among the oldest
+    visits2 = dict(visits) | {cands[3]: 0, cands[5]: 0}
+    picks = {policy.make("conscientious", np.random.default_rng(s), 1).choose(
+        View(here, cands, m, Grid(0.0, 0.0, 0.0, 1.0), visits=visits2)) for s in range(40)}
+    assert picks == {cands[3], cands[5]}
+
+
+def test_conscientious_robots_learn_each_others_visits_over_the_radio():
+    world, robots = engine.build(RunParams(map="corridors", robots=3, seed=1, mode="patrol",
+                                           policy="conscientious", patrol_steps=30))
+    stood: dict[int, dict] = {i: {} for i in robots}   # robot -> label -> its own last visit
+
+    def on_step(_w, exchange) -> None:
+        for i, o in exchange.observations.items():
+            if robots[i].grid is not None:
+                stood[i][robots[i].grid.label((o.x, o.y))] = o.step
+
+    engine.drive(world, robots, on_step)
+    for i, r in robots.items():
+        # a last visit newer than the robot's own there can only have come over the radio
+        heard = [v for v, k in r.visits.states.items() if k > stood[i].get(v, 0)]
+        assert len(heard) >= 5, f"robot {i} heard of {len(heard)} visits only"
+
+def free_edge(masks: dict, u, w) -> bool:
+    i = NEIGHBOUR_OFFSETS.index((w[0] - u[0], w[1] - u[1]))
+    return not (masks[u] - 1) >> i & 1 and not (masks[w] - 1) >> ((i + 3) % 6) & 1
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(2, 9), st.integers(1, 9), st.sets(st.tuples(st.integers(0, 8),
+                                                               st.integers(0, 8)), max_size=12))
+def test_the_tour_is_a_closed_walk_through_every_vertex_along_free_edges(cols, rows, walls):
+    """Blocked edges cut some grid edges; the walk must use only free ones and close."""
+    cells = {(a, b) for a in range(cols) for b in range(rows)}
+    masks = {v: 1 for v in cells}
+    for a, b in walls:  # block the edge from (a, b) in direction 0 both ways, if both exist
+        u, w = (a, b), (a + 1, b)
+        if u in cells and w in cells:
+            masks[u] = ((masks[u] - 1) | 1) + 1
+            masks[w] = ((masks[w] - 1) | 1 << 3) + 1
+    # only connected instances: the tour is defined on T^, which is connected by definition
+    seen, todo = {min(cells)}, [min(cells)]
+    while todo:
+        u = todo.pop()
+        for da, db in NEIGHBOUR_OFFSETS:
+            w = (u[0] + da, u[1] + db)
+            if w in cells and w not in seen and free_edge(masks, u, w):
+                seen.add(w)
+                todo.append(w)
+    if seen != cells:
+        return
+    walk = tour(frozenset(masks.items()))
+    assert set(walk) == cells
+    for u, w in zip(walk, walk[1:] + walk[:1], strict=True):
+        if len(walk) > 1:
+            assert w != u and free_edge(masks, u, w), (u, w)
+    assert tour(frozenset(masks.items())) == walk   # a function of the set alone
+
+
+def test_the_tour_of_an_open_grid_is_short():
+    cells = {(a, b): 1 for a in range(12) for b in range(10)}
+    walk = tour(frozenset(cells.items()))
+    assert len(walk) <= 1.15 * len(cells)
+
+
+def test_cycle_robots_end_up_evenly_spaced_on_one_walk():
+    """After joining, every vertex is visited at least every ceil(L/n) + 1 steps, where L is
+    the walk every robot computed (the same one in each)."""
+    params = RunParams(map="corridors", robots=4, seed=2, policy="cycle", mode="patrol",
+                       patrol_steps=400)
+    world, robots = engine.build(params)
+    last: dict = {}
+    gaps: list[int] = []
+    tail_from: list[int] = []
+
+    def on_step(w, _e) -> None:
+        ref = w.reference
+        if ref is None or w.complete_step is None:
+            return
+        if not tail_from:
+            tail_from.append(w.k + 200)   # joining takes less than 200 steps here
+        for i in w.live:
+            lb = ref.label(w.positions[i])
+            if lb in w.vertices:
+                if lb in last and w.k > tail_from[0]:
+                    gaps.append(w.k - last[lb])
+                last[lb] = w.k
+        if w.k > tail_from[0]:
+            gaps.extend(w.k - last.get(v, 0) for v in w.vertices)
+
+    engine.drive(world, robots, on_step)
+    walks = {r.policy.walk for r in robots.values()}
+    assert len(walks) == 1, "every robot must compute the same walk"
+    (walk,) = walks
+    assert len(walk) >= len(world.vertices)
+    assert max(gaps) <= -(-len(walk) // 4) + 1
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 5), st.integers(-4, 4), st.integers(-4, 4), st.floats(0, 6.28))
+def test_edge_masks_survive_adopting_the_same_lattice_in_another_basis(k, a, b, theta):
+    """A robot that adopts a grid of the same lattice (theta + k 60 degrees, q moved by a
+    lattice vector) keeps its edge masks: each blocked edge is the same pair of points."""
+    from trigrid_agent.robot import _turn
+
+    old = Grid(theta, 0.3, -1.2, 1.0)
+    qx, qy = old.vertex((a, b))
+    new = Grid(theta + k * math.pi / 3, qx, qy, 1.0)
+    turn = _turn(old, new)
+    u = (2, -1)
+    for i, (da, db) in enumerate(NEIGHBOUR_OFFSETS):
+        w_old = old.vertex((u[0] + da, u[1] + db))
+        nu = new.label(old.vertex(u))
+        dj = NEIGHBOUR_OFFSETS[turn[i]]
+        w_new = new.vertex((nu[0] + dj[0], nu[1] + dj[1]))
+        assert math.dist(w_old, w_new) < 1e-9
+    assert sorted(turn) == list(range(6))

@@ -49,7 +49,7 @@ def test_registry_and_bad_names():
         policy.make("", np.random.default_rng(0))
 
 
-@pytest.mark.parametrize("name", policy.POLICIES)
+@pytest.mark.parametrize("name", policy.SEARCH_POLICIES)
 def test_every_policy_keeps_the_stop_rule(name):
     m = corridor(5, range(5), ())
     p = policy.make(name, np.random.default_rng(0), 1)
@@ -227,7 +227,7 @@ def test_paper_policy_runs_are_unchanged(robots, seed, steps):
     assert s["search_steps"] == steps
 
 
-@pytest.mark.parametrize("name", [p for p in policy.POLICIES if p != "paper"])
+@pytest.mark.parametrize("name", [p for p in policy.SEARCH_POLICIES if p != "paper"])
 def test_each_policy_searches_faster_than_paper_on_the_default_map(name):
     steps = {p: [engine.run(RunParams(robots=8, seed=s, policy=p)).summary()["search_steps"]
                  for s in range(4)] for p in ("paper", name)}

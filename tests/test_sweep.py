@@ -1,19 +1,23 @@
 import csv
+import re
 import subprocess
+from pathlib import Path
 
 import matplotlib
+import pytest
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from conftest import TRIGRID
-from trigrid_agent.policy import POLICIES
+from trigrid_agent.policy import SEARCH_POLICIES as POLICIES
 from trigrid_world import engine
 from trigrid_world.params import RunParams
 from trigrid_world.plots import sweep_axes
-from trigrid_world.sweep import COLUMNS, table
+from trigrid_world.sweep import COLUMNS, table, target_steps
 
-NEW_COLUMNS = {"lower_bound", "lb_ratio", "radio_bytes_per_robot_step"}
+NEW_COLUMNS = {"lower_bound", "lb_ratio", "radio_bytes_per_robot_step", "idleness_average_norm",
+               "idleness_worst_norm", "targets_found_steps", "targets_known_steps"}
 
 
 def rows(path):
@@ -138,7 +142,11 @@ def test_sweep_table_per_policy():
 
 
 def test_columns_are_the_documented_ones():
-    assert COLUMNS[-3:] == ["lower_bound", "lb_ratio", "radio_bytes_per_robot_step"]
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    listed = readme.split("It appends each run to `sweep.csv`")[1]
+    first = re.search(r"`([^`]+)`", listed)
+    assert first is not None
+    assert [c.strip() for c in first.group(1).split(",")] == COLUMNS
 
 
 def test_sweep_with_ros_nodes_gives_the_direct_rows(tmp_path):
@@ -154,3 +162,43 @@ def test_sweep_with_ros_nodes_gives_the_direct_rows(tmp_path):
     key = lambda x: (x["policy"], x["robots"], x["seed"])
     assert sorted(ros, key=key) == sorted(direct, key=key)
     assert all(float(x["radio_bytes_per_robot_step"]) > 0 for x in ros)
+
+
+@pytest.mark.parametrize("mode, policies, extra, columns", [
+    ("patrol", "random,cycle", ["--patrol-steps", "60"],
+     ("idleness_average_norm", "idleness_worst_norm")),
+    ("targets", "paper,split", ["--targets", "3"],
+     ("targets_found_steps", "targets_known_steps")),
+])
+def test_patrol_and_target_sweeps_write_their_metrics(tmp_path, mode, policies, extra, columns):
+    out = tmp_path / "sw"
+    r = subprocess.run([str(TRIGRID), "sweep", "--map", "corridors", "--robots", "3",
+                        "--trials", "2", "--out", str(out), "--jobs", "2", "--quiet",
+                        "--mode", mode, "--policy", policies, *extra],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    got = rows(out / "sweep.csv")
+    assert len(got) == 4
+    for row in got:
+        p = RunParams(map="corridors", robots=3, seed=int(row["seed"]), policy=row["policy"],
+                      mode="patrol" if mode == "patrol" else "search",
+                      patrol_steps=60 if mode == "patrol" else 0,
+                      targets=3 if mode == "targets" else 0)
+        s = engine.run(p).summary()
+        want = {k: s.get(k) for k in columns} | target_steps(s)
+        for c in columns:
+            assert row[c] != "" and float(row[c]) == pytest.approx(want[c]), (c, row)
+    table_head = {"patrol": "idleness per |T^|/n", "targets": "stage-2 steps"}[mode]
+    assert table_head in r.stdout and (out / "sweep.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("args", [["--targets", "3"], ["--patrol-steps", "5"],
+                                  ["--mode", "patrol", "--policy", "split,bogus"],
+                                  ["--policy", "cycle"], ["--mode", "targets", "--targets", "0"]])
+def test_sweep_mode_mistakes_are_one_line_exit_2(tmp_path, args):
+    out = tmp_path / "sw"
+    r = subprocess.run([str(TRIGRID), "sweep", "--map", "corridors", "--robots", "3",
+                        "--trials", "1", "--out", str(out), "--quiet", *args],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert not out.exists()

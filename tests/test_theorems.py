@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from trigrid_agent.grid import heading_difference
-from trigrid_agent.policy import POLICIES
+from trigrid_agent.policy import SEARCH_POLICIES as POLICIES
 from trigrid_world.engine import drive
 from trigrid_world.random_maps import random_run
 

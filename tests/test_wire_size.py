@@ -7,7 +7,7 @@ import pytest
 from rclpy.serialization import serialize_message
 
 from trigrid_agent import convert, wire_size
-from trigrid_agent.messages import MapFragment, RadioMessage
+from trigrid_agent.messages import MapFragment, RadioMessage, ValueFragment
 from trigrid_world import engine
 from trigrid_world.params import RunParams
 
@@ -16,6 +16,7 @@ def random_message(rng: np.random.Generator, entries: int, target: bool) -> Radi
     xs = tuple(float(v) for v in rng.normal(0, 10, entries))
     ys = tuple(float(v) for v in rng.normal(0, 10, entries))
     states = tuple(int(v) for v in rng.integers(1, 4, entries))
+    visits, edges, finds = (int(rng.choice([0, 0, 1, 5, 40])) for _ in range(3))
     return RadioMessage(
         sender=int(rng.integers(1, 200)), receiver=int(rng.integers(1, 200)),
         seq=int(rng.integers(0, 2**32)), ack=int(rng.integers(-1, 2**40)),
@@ -23,6 +24,13 @@ def random_message(rng: np.random.Generator, entries: int, target: bool) -> Radi
         theta=float(rng.uniform(-4, 4)), qx=float(rng.normal()), qy=float(rng.normal()),
         map=MapFragment(xs, ys, states),
         target=(float(rng.normal()), float(rng.normal())) if target else None,
+        visits=ValueFragment(tuple(float(v) for v in rng.normal(0, 10, visits)),
+                             tuple(float(v) for v in rng.normal(0, 10, visits)),
+                             tuple(int(v) for v in rng.integers(0, 2**32, visits))),
+        edges=ValueFragment(tuple(float(v) for v in rng.normal(0, 10, edges)),
+                            tuple(float(v) for v in rng.normal(0, 10, edges)),
+                            tuple(int(v) for v in rng.integers(1, 65, edges))),
+        finds=tuple((float(a), float(b)) for a, b in rng.normal(0, 10, (finds, 2))),
     )
 
 

@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SensedVertex.msg"
   "msg/Observation.msg"
   "msg/MapEntry.msg"
+  "msg/VertexValue.msg"
   "msg/RadioMessage.msg"
   "msg/RadioBatch.msg"
   "msg/MoveCommand.msg"

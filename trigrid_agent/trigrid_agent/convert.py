@@ -17,6 +17,7 @@ from .messages import (
     RadioMessage,
     RobotStatus,
     SensedVertex,
+    ValueFragment,
 )
 
 
@@ -50,6 +51,7 @@ def observation_to_msg(o: Observation) -> tm.Observation:
             for s in o.sensed
         ],
         finished=o.finished,
+        targets=[point(x, y) for x, y in o.targets],
     )
 
 
@@ -67,7 +69,17 @@ def observation_from_msg(m: tm.Observation) -> Observation:
             SensedVertex(s.position.x, s.position.y, s.free, s.reachable) for s in m.sensed
         ),
         finished=m.finished,
+        targets=tuple((t.x, t.y) for t in m.targets),
     )
+
+
+def _values_to_msg(f: ValueFragment) -> list[tm.VertexValue]:
+    return [tm.VertexValue(x=x, y=y, value=v) for x, y, v in zip(f.x, f.y, f.value, strict=True)]
+
+
+def _values_from_msg(values: list[tm.VertexValue]) -> ValueFragment:
+    return ValueFragment(tuple(v.x for v in values), tuple(v.y for v in values),
+                         tuple(v.value for v in values))
 
 
 def radio_to_msg(r: RadioMessage) -> tm.RadioMessage:
@@ -84,6 +96,9 @@ def radio_to_msg(r: RadioMessage) -> tm.RadioMessage:
              for x, y, st in zip(r.map.x, r.map.y, r.map.state, strict=True)],
         has_target=r.target is not None,
         target=point(*r.target) if r.target is not None else point(0.0, 0.0),
+        visits=_values_to_msg(r.visits),
+        edges=_values_to_msg(r.edges),
+        finds=[point(x, y) for x, y in r.finds],
     )
 
 
@@ -101,6 +116,9 @@ def radio_from_msg(m: tm.RadioMessage) -> RadioMessage:
         map=MapFragment(tuple(e.x for e in m.map), tuple(e.y for e in m.map),
                         tuple(e.state for e in m.map)),
         target=(m.target.x, m.target.y) if m.has_target else None,
+        visits=_values_from_msg(m.visits),
+        edges=_values_from_msg(m.edges),
+        finds=tuple((p.x, p.y) for p in m.finds),
     )
 
 
@@ -140,6 +158,7 @@ def status_to_msg(s: RobotStatus) -> tm.RobotState:
         open_vertices=s.open,
         grid_origin=s.origin,
         policy=s.policy,
+        targets_known=s.targets_known,
     )
 
 
@@ -159,4 +178,5 @@ def status_from_msg(m: tm.RobotState) -> RobotStatus:
         open=m.open_vertices,
         origin=m.grid_origin,
         policy=m.policy,
+        targets_known=m.targets_known,
     )

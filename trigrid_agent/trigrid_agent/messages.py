@@ -42,6 +42,7 @@ class Observation:
     neighbours: tuple[Neighbour, ...] = ()
     sensed: tuple[SensedVertex, ...] = ()
     finished: bool = False
+    targets: tuple[tuple[float, float], ...] = ()  # hidden targets within rs, own frame
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,19 @@ class MapFragment:
 
     def __len__(self) -> int:
         return len(self.state)
+
+
+@dataclass(frozen=True)
+class ValueFragment:
+    """Vertex values a receiver may lack (last visit steps, edge masks): link-frame positions
+    and the value of each."""
+
+    x: tuple[float, ...] = ()
+    y: tuple[float, ...] = ()
+    value: tuple[int, ...] = ()
+
+    def __len__(self) -> int:
+        return len(self.value)
 
 
 @dataclass(frozen=True)
@@ -67,6 +81,9 @@ class RadioMessage:
     qy: float
     map: MapFragment = field(default_factory=MapFragment)
     target: tuple[float, float] | None = None  # the sender's declared target, link frame
+    visits: ValueFragment = field(default_factory=ValueFragment)  # patrol: last visits
+    edges: ValueFragment = field(default_factory=ValueFragment)   # blocked-edge masks
+    finds: tuple[tuple[float, float], ...] = ()  # target search: found targets, link frame
 
 
 @dataclass(frozen=True)
@@ -96,6 +113,7 @@ class RobotStatus:
     open: int = 0
     origin: int = 0
     policy: str = ""
+    targets_known: int = 0  # target search: the found targets this robot knows of
 
 
 @dataclass(frozen=True)

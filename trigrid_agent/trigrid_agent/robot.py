@@ -24,7 +24,7 @@ import numpy as np
 
 from . import consensus, policy
 from .frames import Link
-from .grid import Grid, Label, Point, is_neighbour, same_lattice
+from .grid import NEIGHBOUR_OFFSETS, Grid, Label, Point, is_neighbour, same_lattice
 from .messages import (
     BLOCKED,
     CONSENSUS,
@@ -37,9 +37,10 @@ from .messages import (
     RadioMessage,
     RobotStatus,
     StepReply,
+    ValueFragment,
 )
 from .parameters import param
-from .robot_map import PeerLedger, RobotMap
+from .robot_map import PeerLedger, Raises, RobotMap
 
 ON_VERTEX = 1e-3  # a robot within this many sides of a vertex stands on it
 SNAP = 0.25       # a received map vertex further than this (sides) from ours is discarded
@@ -63,6 +64,8 @@ class RobotParams:
     max_delay: int = param(0, "radio delay in steps the robot must be ready to decode", 0, 1000)
     mode: str = param("search", "search: stop when nothing unvisited is known (eq. 5); "
                       "patrol: never stop (eq. 4 alone)")
+    targets: int = param(0, "target search: hidden targets the team looks for; a robot stops "
+                         "once it knows all are found (0: a plain search)", 0, 1_000_000)
 
     def __post_init__(self) -> None:
         if not self.side > 0:  # "not >" also refuses NaN
@@ -74,9 +77,25 @@ class RobotParams:
             raise ValueError("agree_steps must be at least 1")
         if self.isolation_steps < 1:
             raise ValueError("isolation_steps must be at least 1")
-        policy.check(self.policy)
         if self.mode not in MODES:
             raise ValueError(f"unknown mode {self.mode!r}: choose one of {', '.join(MODES)}")
+        policy.check(self.policy, self.mode)
+        if self.targets < 0:
+            raise ValueError(f"targets must be 0 or more, got {self.targets}")
+        if self.targets and self.mode == "patrol":
+            raise ValueError("targets are for a search: a patrol never stops")
+
+
+def _turn(old: Grid, new: Grid) -> list[int]:
+    """Direction i of the old grid's basis is direction turn[i] of the new one (one lattice,
+    whose bases may differ by a multiple of 60 degrees)."""
+    origin = old.vertex((0, 0))
+    at = new.label(origin)
+    out = []
+    for da, db in NEIGHBOUR_OFFSETS:
+        b = new.label(old.vertex((da, db)))
+        out.append(NEIGHBOUR_OFFSETS.index((b[0] - at[0], b[1] - at[1])))
+    return out
 
 
 @dataclass
@@ -87,6 +106,9 @@ class Decoded:
     grid: Grid
     entries: list[tuple[Label, int]]
     target: Label | None = None
+    visits: list[tuple[Label, int]] = field(default_factory=list)
+    edges: list[tuple[Label, int]] = field(default_factory=list)
+    finds: list[Label] = field(default_factory=list)
 
 
 @dataclass
@@ -99,13 +121,17 @@ class Robot:
     grid: Grid | None = None
     stopped: bool = False
     robot_map: RobotMap = field(default_factory=RobotMap)
+    visits: Raises = field(default_factory=Raises)  # patrol: last visit step per vertex
+    edges: Raises = field(default_factory=Raises)   # visited vertices: 1 + blocked-edge mask
+    finds: Raises = field(default_factory=Raises)   # target search: vertices of found targets
     peers: dict[int, PeerLedger] = field(default_factory=dict)
     rejected_entries: int = 0
     alone: int = 0  # consecutive stage-1 steps without hearing a neighbour
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng([self.seed, self.robot_id])
-        self.policy = policy.make(self.params.policy, self.rng, self.robot_id)
+        self.policy = policy.make(self.params.policy, self.rng, self.robot_id,
+                                  self.params.team_size)
         self.agreement = consensus.Agreement(
             self.params.consensus_tolerance,
             self.params.agree_steps,
@@ -154,11 +180,17 @@ class Robot:
         old, new = self.grid, best.grid
         relabel = self.stage == SEARCH and same_lattice(
             old, new, self.params.consensus_tolerance * 100)
-        fresh = RobotMap()
+        fresh, visits, finds, edges = RobotMap(), Raises(), Raises(), Raises()
         if relabel:
-            for label, state in self.robot_map.states.items():
-                fresh.mark(new.label(old.vertex(label)), state)
-        self.robot_map = fresh
+            for mine, theirs in ((self.robot_map, fresh), (self.visits, visits),
+                                 (self.finds, finds)):
+                for label, value in mine.states.items():
+                    theirs.mark(new.label(old.vertex(label)), value)
+            turn = _turn(old, new)
+            for label, value in self.edges.states.items():
+                mask = sum(1 << turn[i] for i in range(6) if (value - 1) >> i & 1)
+                edges.mark(new.label(old.vertex(label)), 1 + mask)
+        self.robot_map, self.visits, self.finds, self.edges = fresh, visits, finds, edges
         self.peers = {}
         self.policy.reset()
         self.grid, self.origin, self.stage = new, best.origin, SEARCH
@@ -187,12 +219,22 @@ class Robot:
         for d in decoded:
             if d.stage == SEARCH and d.origin == self.origin:
                 self.robot_map.merge(d.entries)
+                self.visits.merge(d.visits)
+                self.edges.merge(d.edges)
+                self.finds.merge((lb, 1) for lb in d.finds)
+        for t in obs.targets:
+            self.finds.mark(grid.label(t), 1)
+        if self.params.targets and len(self.finds.states) >= self.params.targets:
+            self.stopped = True  # the team's "predetermined objects" are all found
+            return pos
         if grid.offset_from_vertex(pos) > ON_VERTEX * grid.side:
             # Not on a vertex (a stage-1 move was refused): get onto the grid first.
             self.stopped = False
             return self._nearest_free_vertex(obs, pos, yield_to_lower=False)
         here = grid.label(pos)
         self.robot_map.mark(here, VISITED)
+        if self.policy.uses_visits:
+            self.visits.mark(here, obs.step)
         candidates: list[Label] = []
         unreachable: list[Label] = []
         sensed = obs.sensed
@@ -208,12 +250,18 @@ class Robot:
                     candidates.append(label)
                 else:
                     unreachable.append(label)
+        if self.policy.uses_edges:
+            usable = set(candidates)
+            mask = sum(1 << i for i, (da, db) in enumerate(NEIGHBOUR_OFFSETS)
+                       if (here[0] + da, here[1] + db) not in usable)
+            self.edges.mark(here, 1 + mask)
         others = {
             n.id: (pos[0] + n.range * math.cos(n.bearing), pos[1] + n.range * math.sin(n.bearing))
             for n in obs.neighbours if n.bearing_valid
         }
         view = policy.View(here, tuple(candidates), self.robot_map, grid, tuple(unreachable),
-                           others, self._claims(decoded), obs.step)
+                           others, self._claims(decoded), obs.step, self.visits.states,
+                           self.edges.states)
         nxt = self.policy.choose(view)
         if nxt is None and self.params.mode == "patrol" and candidates:
             # patrolling has no stop rule: with nothing unvisited known, a random neighbour
@@ -289,10 +337,47 @@ class Robot:
                     self.rejected_entries += 1
             ledger.learn(entries)
         target = None
-        if m.target is not None and self.grid is not None and same_grid:
-            (tx,), (ty,) = link.decode_points(np.array([m.target[0]]), np.array([m.target[1]]))
-            target = self.grid.snap([float(tx)], [float(ty)], SNAP)[0]
-        return Decoded(m.sender, m.stage, m.origin, grid, entries, target)
+        visits: list[tuple[Label, int]] = []
+        edges: list[tuple[Label, int]] = []
+        finds: list[Label] = []
+        if self.grid is not None and same_grid:
+            if m.target is not None:
+                target = self._snap(link, [m.target[0]], [m.target[1]])[0]
+            if len(m.visits):
+                visits = self._values(link, m.visits)
+                ledger.visits.learn(visits)
+            if len(m.edges):
+                edges = self._values(link, m.edges)
+                ledger.edges.learn(edges)
+            if m.finds:
+                labels = self._snap(link, [p[0] for p in m.finds], [p[1] for p in m.finds])
+                finds = [lb for lb in labels if lb is not None]
+                ledger.finds.learn((lb, 1) for lb in finds)
+        return Decoded(m.sender, m.stage, m.origin, grid, entries, target, visits, edges, finds)
+
+    def _values(self, link: Link, fragment: ValueFragment) -> list[tuple[Label, int]]:
+        labels = self._snap(link, fragment.x, fragment.y)
+        return [(lb, int(v)) for lb, v in zip(labels, fragment.value, strict=True)
+                if lb is not None]
+
+    def _snap(self, link: Link, xs, ys) -> list[Label | None]:
+        """Link-frame points as labels of our grid (None: no vertex within SNAP)."""
+        assert self.grid is not None
+        px, py = link.decode_points(np.asarray(xs, dtype=float), np.asarray(ys, dtype=float))
+        return self.grid.snap(px.tolist(), py.tolist(), SNAP)
+
+    def _fragment(self, link: Link, values: dict[Label, int]) -> ValueFragment:
+        if not values:
+            return ValueFragment()
+        return ValueFragment(*self._encode(link, values), tuple(values.values()))
+
+    def _encode(self, link: Link, labels) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Labels of our grid as link-frame points (what a receiver decodes)."""
+        assert self.grid is not None
+        pts = [self.grid.vertex(lb) for lb in labels]
+        xs, ys = link.encode_points(np.array([p[0] for p in pts], dtype=float),
+                                    np.array([p[1] for p in pts], dtype=float))
+        return tuple(xs.tolist()), tuple(ys.tolist())
 
     def _reply(self, obs: Observation, target: Point, grid_next: Grid) -> StepReply:
         _, links = self._geometry[obs.step]
@@ -303,19 +388,22 @@ class Robot:
         for peer in sorted(links):
             link = links[peer]
             ledger = self._ledger(peer)
-            fragment = MapFragment()
+            fragment, visits, edges, finds = MapFragment(), ValueFragment(), ValueFragment(), ()
             if self.stage == SEARCH and ledger.stage == SEARCH and ledger.origin == self.origin:
                 # an ack is back 2 + 2 * delay steps after the message went out
-                delta = ledger.outgoing(self.robot_map, obs.step, 2 + 2 * self.params.max_delay)
+                patience = 2 + 2 * self.params.max_delay
+                delta = ledger.outgoing(self.robot_map, obs.step, patience)
                 if delta:
-                    assert self.grid is not None
-                    pts = [self.grid.vertex(lb) for lb in delta]
-                    xs, ys = link.encode_points(
-                        np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
-                    )
-                    fragment = MapFragment(
-                        tuple(xs.tolist()), tuple(ys.tolist()), tuple(delta.values())
-                    )
+                    fragment = MapFragment(*self._encode(link, delta), tuple(delta.values()))
+                if self.policy.uses_visits:
+                    visits = self._fragment(link, ledger.visits.outgoing(
+                        self.visits, obs.step, patience))
+                if self.policy.uses_edges:
+                    edges = self._fragment(link, ledger.edges.outgoing(
+                        self.edges, obs.step, patience))
+                found = ledger.finds.outgoing(self.finds, obs.step, patience)
+                if found:
+                    finds = tuple(zip(*self._encode(link, found), strict=True))
             (qx,), (qy,) = link.encode_points(np.array([grid_next.qx]), np.array([grid_next.qy]))
             declared = None
             if claim is not None:
@@ -334,6 +422,9 @@ class Robot:
                     qy=float(qy),
                     map=fragment,
                     target=declared,
+                    visits=visits,
+                    edges=edges,
+                    finds=finds,
                 )
             )
         move = MoveCommand(
@@ -355,5 +446,6 @@ class Robot:
             open=self.robot_map.open_count,
             origin=self.origin,
             policy=self.params.policy,
+            targets_known=len(self.finds.states),
         )
         return StepReply(move, tuple(outbox), status)

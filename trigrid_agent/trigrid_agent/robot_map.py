@@ -1,4 +1,4 @@
-"""A robot's map of the grid and the bookkeeping of what each peer still lacks.
+"""A robot's map of the grid, its other raise-only records, and what each peer still lacks.
 
 States only grow: BLOCKED < OPEN < VISITED, so merging two maps is a per-vertex maximum and
 the order in which fragments arrive (or whether one arrives twice) does not matter. A vertex
@@ -18,14 +18,36 @@ STATES = (BLOCKED, OPEN, VISITED)
 
 
 @dataclass
-class RobotMap:
+class Raises:
+    """A value per vertex that only ever rises, with every raise logged in order.
+
+    Merging two is a per-vertex maximum, so fragments may arrive in any order or twice; the
+    log is what a PeerLedger reads to send each raise about once per link. The map's states
+    are one (below); a patrol's last visit steps and a target search's finds are others.
+    """
+
     states: dict[Label, int] = field(default_factory=dict)
     log: list[tuple[Label, int]] = field(default_factory=list)  # every raise, in order
-    open_count: int = 0
-    visited_count: int = 0
 
     def get(self, label: Label) -> int:
         return self.states.get(label, 0)
+
+    def mark(self, label: Label, value: int) -> bool:
+        """Raise a vertex to `value`; False when it already held as much."""
+        if value <= self.states.get(label, 0):
+            return False
+        self.states[label] = value
+        self.log.append((label, value))
+        return True
+
+    def merge(self, entries: Iterable[tuple[Label, int]]) -> int:
+        return sum(self.mark(label, value) for label, value in entries)
+
+
+@dataclass
+class RobotMap(Raises):
+    open_count: int = 0
+    visited_count: int = 0
 
     def mark(self, label: Label, state: int) -> bool:
         """Raise a vertex to `state`; False when it already knew as much."""
@@ -40,9 +62,6 @@ class RobotMap:
         self.visited_count += state == VISITED
         return True
 
-    def merge(self, entries: Iterable[tuple[Label, int]]) -> int:
-        return sum(self.mark(label, state) for label, state in entries)
-
     def has_unvisited(self) -> bool:
         return self.open_count > 0
 
@@ -51,31 +70,29 @@ class RobotMap:
 
 
 @dataclass
-class PeerLedger:
-    """What one peer is known to hold, so a fragment carries only what it may lack.
+class Ledger:
+    """What one peer is known to hold of one record, so a fragment carries only what it may
+    lack.
 
-    A message carries the map changes never sent to this peer, plus those of earlier messages
-    the peer has not acknowledged within `patience` steps (lost, as far as we can tell): each
-    change crosses a link about once, instead of once a step until the ack is back, and a
+    A message carries the raises never sent to this peer, plus those of earlier messages the
+    peer has not acknowledged within `patience` steps (lost, as far as we can tell): each
+    raise crosses a link about once, instead of once a step until the ack is back, and a
     lost message still costs nothing but a resend. `known` holds what the peer told us itself.
     """
 
     known: dict[Label, int] = field(default_factory=dict)
     sent_upto: int = 0                              # log entries before this were sent once
     pending: dict[int, list[tuple[int, int]]] = field(default_factory=dict)  # seq -> log ranges
-    stage: int = 0                                  # peer's stage, from its last message
-    origin: int = 0                                 # peer's grid origin, ditto
-    last_seq: int = -1                              # seq of the newest message from the peer
 
-    def outgoing(self, robot_map: RobotMap, seq: int, patience: int) -> dict[Label, int]:
+    def outgoing(self, record: Raises, seq: int, patience: int) -> dict[Label, int]:
         """The fragment for message `seq`, recorded as in flight until acknowledged."""
-        log = robot_map.log
+        log = record.log
         ranges = [(self.sent_upto, len(log))] if len(log) > self.sent_upto else []
         for s in [s for s in self.pending if seq - s >= patience]:
             ranges += self.pending.pop(s)
         self.sent_upto = len(log)
         out: dict[Label, int] = {}
-        states, known = robot_map.states, self.known
+        states, known = record.states, self.known
         for lo, hi in ranges:
             for label, state in log[lo:hi]:
                 if states[label] == state and known.get(label, 0) < state:
@@ -91,3 +108,21 @@ class PeerLedger:
         for label, state in entries:
             if state > self.known.get(label, 0):
                 self.known[label] = state
+
+
+@dataclass
+class PeerLedger(Ledger):
+    """A peer's link state: its stage, grid and last message, and a Ledger per record (this
+    one for the map, and `visits`, `edges`, `finds` for the others)."""
+
+    stage: int = 0                                  # peer's stage, from its last message
+    origin: int = 0                                 # peer's grid origin, ditto
+    last_seq: int = -1                              # seq of the newest message from the peer
+    visits: Ledger = field(default_factory=Ledger)
+    edges: Ledger = field(default_factory=Ledger)
+    finds: Ledger = field(default_factory=Ledger)
+
+    def acknowledge(self, seq: int) -> None:
+        super().acknowledge(seq)
+        for ledger in (self.visits, self.edges, self.finds):
+            ledger.acknowledge(seq)

@@ -20,6 +20,7 @@ from .messages import RadioMessage
 ENCAPSULATION = 4      # CDR header: representation id and options
 _POINT = 24            # geometry_msgs/Point: three float64
 _ENTRY = 17            # MapEntry: float64 x, float64 y, uint8 state
+_VALUE = 20            # VertexValue: float64 x, float64 y, uint32 value
 
 
 def _align(offset: int, size: int) -> int:
@@ -37,33 +38,49 @@ def _to_map(offset: int) -> int:
     return _align(o, 4) + 4              # map: sequence length
 
 
-def _after_map(offset: int, entries: int) -> int:
+def _sequence(offset: int, count: int, size: int) -> int:
+    """A sequence of `count` 8-aligned structs of `size` bytes after its length field: all
+    but the last are padded to the next 8-aligned one."""
+    if not count:
+        return offset
+    return _align(offset, 8) + _align(size, 8) * (count - 1) + size
+
+
+def _after_map(offset: int, entries: int, visits: int = 0, edges: int = 0,
+               finds: int = 0) -> int:
     """From the end of the map's length field to the end of the message."""
-    o = offset
-    if entries:
-        # each entry starts 8-aligned; all but the last are padded to the next one
-        o = _align(o, 8) + 24 * (entries - 1) + _ENTRY
+    o = _sequence(offset, entries, _ENTRY)
     o += 1                               # has_target: bool
-    return _align(o, 8) + _POINT         # target: always on the wire, zero when undeclared
+    o = _align(o, 8) + _POINT            # target: always on the wire, zero when undeclared
+    o = _sequence(_align(o, 4) + 4, visits, _VALUE)
+    o = _sequence(_align(o, 4) + 4, edges, _VALUE)
+    return _sequence(_align(o, 4) + 4, finds, _POINT)
 
 
-def _batch_end(entries: Sequence[int]) -> int:
+Counts = tuple[int, int, int, int]  # map entries, visits, edges, finds of one message
+
+
+def _batch_end(counts: Sequence[Counts]) -> int:
     o = 12                               # step, robot_id, messages: sequence length
-    for n in entries:
-        o = _after_map(_to_map(o), n)
+    for c in counts:
+        o = _after_map(_to_map(o), *c)
     return o
+
+
+def _counts(messages: Sequence[RadioMessage]) -> list[Counts]:
+    return [(len(m.map), len(m.visits), len(m.edges), len(m.finds)) for m in messages]
 
 
 def batch_size(messages: Sequence[RadioMessage]) -> int:
     """len(serialize_message(batch_to_msg(step, robot_id, messages))), for any step and id."""
-    return ENCAPSULATION + _batch_end([len(m.map) for m in messages])
+    return ENCAPSULATION + _batch_end(_counts(messages))
 
 
 def batch_sizes(messages: Sequence[RadioMessage]) -> tuple[int, int]:
     """(bytes of the batch, of them the bytes its map fragments add to it)."""
-    entries = [len(m.map) for m in messages]
-    total = _batch_end(entries)
-    bare = total if not any(entries) else _batch_end([0] * len(entries))
+    counts = _counts(messages)
+    total = _batch_end(counts)
+    bare = total if not any(c[0] for c in counts) else _batch_end([(0, *c[1:]) for c in counts])
     return ENCAPSULATION + total, total - bare
 
 
@@ -73,13 +90,20 @@ def raw_map_bytes(data: bytes) -> int:
         raise ValueError("not a little-endian CDR RadioBatch")
     body = memoryview(data)[ENCAPSULATION:]
     (count,) = struct.unpack_from("<I", body, 8)
-    entries = []
+    counts: list[Counts] = []
     o = 12
     for _ in range(count):
         o = _to_map(o)
         (n,) = struct.unpack_from("<I", body, o - 4)
-        entries.append(n)
-        o = _after_map(o, n)
+        o = _sequence(o, n, _ENTRY) + 1
+        o = _align(o, 8) + _POINT
+        tail = []
+        for size in (_VALUE, _VALUE, _POINT):   # visits, edges, finds
+            o = _align(o, 4)
+            (k,) = struct.unpack_from("<I", body, o)
+            o = _sequence(o + 4, k, size)
+            tail.append(k)
+        counts.append((n, *tail))
     if o != len(body):
         raise ValueError(f"a RadioBatch of {count} messages is {o} bytes, not {len(body)}")
-    return o - _batch_end([0] * count)
+    return o - _batch_end([(0, *c[1:]) for c in counts])

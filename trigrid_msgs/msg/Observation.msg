@@ -7,3 +7,4 @@ bool moved                     # result of the previous move command (false: ref
 Neighbour[] neighbours         # robots within comm range now
 SensedVertex[] sensed          # vertices of the grid the robot reported last, within sensing range
 bool finished                  # the run is over: the robot should shut down
+geometry_msgs/Point[] targets  # target search: hidden targets within sensing range, own frame

@@ -10,3 +10,7 @@ geometry_msgs/Point q # sender's q in the sender->receiver frame
 MapEntry[] map        # what the receiver may lack, not the whole map
 bool has_target       # the sender declares the vertex it is heading for (stage 2)
 geometry_msgs/Point target  # that vertex in the sender->receiver frame
+VertexValue[] visits  # patrol policies that share last visits: those the receiver may lack
+VertexValue[] edges   # policies that share edges: visited vertices' masks of neighbours
+                      # not reachable along a free edge (bit i: NEIGHBOUR_OFFSETS[i]) + 1
+geometry_msgs/Point[] finds  # target search: found targets the receiver may lack, link frame

@@ -13,3 +13,4 @@ uint32 known_vertices
 uint32 visited_vertices
 uint32 open_vertices
 string policy                 # the stage-2 policy this robot runs (all robots of a run agree)
+uint32 targets_known          # target search: found targets this robot knows of

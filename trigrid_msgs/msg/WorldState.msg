@@ -15,3 +15,6 @@ string[] events               # what happened at this step (a robot lost, rejoin
 uint32 vertices               # |T^| once known, else 0
 uint32 visited                # visited vertices of T^
 float64 coverage              # visited / vertices, 0 until known
+geometry_msgs/Point[] targets # target search: the hidden targets, world frame
+int64[] target_found_step     # per target: the step it was found, -1 not yet
+uint32[] target_found_by      # per target: the robot that found it, 0 not yet

@@ -8,6 +8,7 @@ Only the run-level topics are decoded; the rest are counted.
 from __future__ import annotations
 
 import json
+import math
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,8 +20,9 @@ from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
 from trigrid_agent import topics, wire_size
-from trigrid_agent.grid import Grid
+from trigrid_agent.grid import Grid, Label
 from trigrid_agent.grid import Point as XY
+from trigrid_agent.messages import SEARCH
 
 from .mapfile import WorldMap, parse
 
@@ -45,6 +47,21 @@ class Step:
     first_visits: tuple[int, ...]
     path_lengths: tuple[float, ...]
     events: tuple[str, ...]
+    targets: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # world frame
+    target_found_step: tuple[int, ...] = ()   # -1: not yet
+    target_found_by: tuple[int, ...] = ()     # 0: not yet
+
+
+@dataclass
+class Idleness:
+    """A patrol's idleness per step after first coverage, and each vertex's mean over them."""
+
+    grid: Grid                    # the common grid, world frame
+    labels: list[Label]           # T^
+    steps: list[int]
+    average: list[float]          # mean over T^ of the steps since the last visit
+    worst: list[float]            # the largest such value
+    per_vertex: np.ndarray        # each vertex's idleness averaged over the steps
 
 
 @dataclass
@@ -68,6 +85,43 @@ class BagRun:
     def complete_step(self) -> int | None:
         return next((s.step for s in self.steps if s.vertices and s.visited >= s.vertices),
                     None)
+
+    @property
+    def mode(self) -> str:
+        return str(self.info.get("params", {}).get("mode", "search"))
+
+    def idleness(self, wmap: WorldMap) -> Idleness | None:
+        """A patrol's idleness recomputed from the recorded positions alone: a robot in stage
+        2 visits the vertex of T^ it stands on (within COVER_TOL sides) at each step, and
+        after T^ was first covered every step scores each vertex's steps since its last
+        visit. None if stage 1 never ended or T^ was never covered."""
+        from .world import COVER_TOL, vertex_set
+
+        team, kc = self.consensus_team(wmap), self.complete_step
+        if team is None or kc is None:
+            return None
+        ref, live = team
+        labels = sorted(vertex_set(wmap, ref, live))
+        index = {lb: j for j, lb in enumerate(labels)}
+        last = np.zeros(len(labels))
+        tol = COVER_TOL * wmap.side
+        out = Idleness(ref, labels, [], [], [], np.zeros(len(labels)))
+        for s in self.steps:
+            for p, stage, lost in zip(s.positions, s.stages, s.lost, strict=True):
+                if stage == SEARCH and not lost:
+                    lb = ref.label((float(p[0]), float(p[1])))
+                    v = ref.vertex(lb)
+                    if lb in index and math.hypot(v[0] - p[0], v[1] - p[1]) <= tol:
+                        last[index[lb]] = s.step
+            if s.step > kc:
+                idle = s.step - last
+                out.steps.append(s.step)
+                out.average.append(float(idle.mean()))
+                out.worst.append(float(idle.max()))
+                out.per_vertex += idle
+        if out.steps:
+            out.per_vertex /= len(out.steps)
+        return out
 
     def initial_positions(self) -> np.ndarray:
         return self.steps[0].positions
@@ -158,6 +212,11 @@ def _step(m) -> Step:
         first_visits=tuple(m.first_visits),
         path_lengths=tuple(m.path_lengths),
         events=tuple(m.events),
+        # bags recorded before target search have none of these fields
+        targets=np.array([[p.x, p.y] for p in getattr(m, "targets", ())],
+                         dtype=float).reshape(-1, 2),
+        target_found_step=tuple(getattr(m, "target_found_step", ())),
+        target_found_by=tuple(getattr(m, "target_found_by", ())),
     )
 
 

@@ -27,12 +27,13 @@ from .mapfile import MapError, embedded_maps
 from .params import RunParams
 from .progress import ProgressLine
 from .runners import run_direct, run_in_process, run_processes
+from .sweep import SWEEP_MODES
 
 # ------------------------------------------------------------------- params
 # the run options that set a RunParams field of the same name
 OPTIONS = ("map", "robots", "seed", "policy", "side", "sensing_range", "comm_range",
            "max_steps", "frames", "consensus_tolerance", "agree_steps", "isolation_steps",
-           "message_loss", "comm_delay", "mode", "patrol_steps")
+           "message_loss", "comm_delay", "mode", "patrol_steps", "targets")
 
 
 def params_from_args(args: argparse.Namespace) -> RunParams:
@@ -193,7 +194,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         summary["trajectories_png"] = str(
             trajectories_figure(read(summary["bag"]), out / "trajectories.png"))
     _print_summary(summary, out)
-    return 0 if summary["complete"] else 1
+    return 0 if summary["complete"] or summary.get("targets_known_step") is not None else 1
 
 
 def _print_summary(s: dict, out: Path) -> None:
@@ -209,6 +210,13 @@ def _print_summary(s: dict, out: Path) -> None:
         print(f"  patrol over {s['patrol_steps']} steps: idleness average "
               f"{s['idleness_average']:.1f} ({s['idleness_average_norm']:.2f} x |T^|/n), worst "
               f"{s['idleness_worst']} ({s['idleness_worst_norm']:.2f} x |T^|/n)")
+    if s.get("targets"):
+        finds = ", ".join(f"{t['found_step']} (robot {t['found_by']})" if t["found_step"]
+                          is not None else "not found" for t in s["targets"])
+        known = s.get("targets_known_step")
+        print(f"  targets {s['targets_found']}/{len(s['targets'])} found at steps {finds}; "
+              + (f"every robot knew all at step {known}" if known is not None
+                 else "not every robot knew all"))
     print(f"  path lengths: {', '.join(f'{x:.1f}' for x in s['path_lengths'])}")
     print(f"  wrote {out / 'summary.json'}" + (f", the bag {s['bag']}" if s.get("bag") else "")
           + (f" and {s['trajectories_png']}" if s.get("trajectories_png") else ""))
@@ -249,6 +257,10 @@ def build_parser() -> argparse.ArgumentParser:
                      "the run goes on --patrol-steps after T^ was first covered)")
     run.add_argument("--patrol-steps", dest="patrol_steps", type=int,
                      help="patrol: steps after first coverage (default 20 ceil(|T^|/n))")
+    run.add_argument("--targets", type=int,
+                     help="search for N hidden targets, random on T^ from the seed; robots "
+                     "stop once they know all are found (a map's own targets: targets: "
+                     "[[x, y], ...] in its file)")
     run.add_argument("--map-timeout", type=float, default=10.0,
                      help="seconds to wait for the map with --map topic:/map (default 10)")
     run.add_argument("--frames", choices=["private", "shared"],
@@ -318,6 +330,13 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--cluster", metavar="ADDRESS",
                     help="run on a Dask distributed cluster instead of local processes: the "
                     "scheduler's address, e.g. tcp://10.0.0.5:8786 (see README)")
+    sw.add_argument("--mode", choices=SWEEP_MODES, default=None,
+                    help="search (default: search duration, Fig. 4), patrol (idleness per "
+                    "|T^|/n) or targets (steps to find --targets targets)")
+    sw.add_argument("--targets", type=int, default=None,
+                    help="--mode targets: hidden targets per run (default 5)")
+    sw.add_argument("--patrol-steps", dest="patrol_steps", type=int,
+                    help="--mode patrol: window after first coverage (default 20 ceil(|T^|/n))")
     sw.add_argument("--params-file", help="YAML of other run parameters")
     sw.add_argument("--out", default="runs/sweep", help="directory for sweep.csv and sweep.png")
     sw.add_argument("--quiet", action="store_true")
@@ -387,10 +406,25 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise UsageError(
             f"--robots must be comma-separated integers, got {args.robots!r}") from None
     policies = parse_policies(args.policy) if args.policy is not None else None
+    mode = args.mode or "search"
+    if args.targets is not None and mode != "targets":
+        raise UsageError("--targets is for --mode targets")
+    if args.patrol_steps is not None and mode != "patrol":
+        raise UsageError("--patrol-steps is for --mode patrol")
+    targets = (5 if args.targets is None else args.targets) if mode == "targets" else None
+    if targets is not None and targets < 1:
+        raise UsageError(f"--targets must be at least 1, got {targets}")
     ns = argparse.Namespace(params_file=args.params_file, map=args.map,
-                            policy=policies[0] if policies else None)
+                            policy=policies[0] if policies else None,
+                            mode="patrol" if mode == "patrol" else None,
+                            targets=targets, patrol_steps=args.patrol_steps)
     base = validate(replace(params_from_args(ns), robots=max(counts, default=1)))
     policies = policies or [base.policy]
+    for name in policies:
+        try:
+            check_policy(name, base.mode)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
     out = Path(args.out)
     t0 = time.monotonic()
     try:
@@ -398,10 +432,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                      args.first_seed, args.quiet, policies, args.cluster)
     except SweepError as exc:
         raise UsageError(str(exc)) from None
-    png = sweep_figure(rows, out / "sweep.png",
-                       f"Search duration vs number of robots — {Path(base.map).stem}, "
-                       f"{args.trials} seeds each")
-    print(table(rows))
+    what = {"search": "Search duration", "patrol": "Patrol idleness",
+            "targets": f"Steps to find {targets} targets"}[mode]
+    png = sweep_figure(rows, out / "sweep.png", f"{what} vs number of robots — "
+                       f"{Path(base.map).stem}, {args.trials} seeds each", mode)
+    print(table(rows, mode))
     print(f"{len(rows)} runs in {time.monotonic() - t0:.0f} s; wrote {out / 'sweep.csv'} and {png}")
     return 0
 

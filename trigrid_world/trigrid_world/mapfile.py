@@ -44,6 +44,7 @@ class WorldMap:
     comm_range: float
     start: tuple[XY, ...] | None
     text: str              # the YAML as loaded
+    targets: tuple[XY, ...] = ()  # hidden targets of a target search, in W
 
     def with_params(
         self,
@@ -56,7 +57,7 @@ class WorldMap:
             self.side if side is None else side,
             self.sensing_range if sensing_range is None else sensing_range,
             self.comm_range if comm_range is None else comm_range,
-            self.start, self.text,
+            self.start, self.text, self.targets,
         )
         check_ranges(out.side, out.sensing_range, out.comm_range)
         if out.side != self.side:
@@ -162,13 +163,21 @@ def check_grid_fits(free: Polygon, side: float) -> None:
                        f"{have:.3g} m); use a smaller grid side")
 
 
-def check_enough_vertices(wmap: WorldMap) -> None:
-    """A run needs at least MIN_VERTICES vertices of its grid; checked once the grid side
-    is final (the options may override the map's)."""
-    cells = wmap.free.area / (SQRT3 / 2.0 * wmap.side * wmap.side)
+def vertex_estimate(wmap: WorldMap) -> float:
+    """About how many grid vertices W holds: its area over a vertex's share of the plane."""
+    return wmap.free.area / (SQRT3 / 2.0 * wmap.side * wmap.side)
+
+
+def check_enough_vertices(wmap: WorldMap, targets: int = 0) -> None:
+    """A run needs at least MIN_VERTICES vertices of its grid, and a target search no more
+    targets than vertices; checked once the grid side is final (options may override it)."""
+    cells = vertex_estimate(wmap)
     if cells < MIN_VERTICES:
         raise MapError(f"the map holds about {cells:.0f} grid vertices of side {wmap.side:g} "
                        f"(at least {MIN_VERTICES}): use a smaller grid side")
+    if targets > cells:
+        raise MapError(f"{targets} targets do not fit on about {cells:.0f} free grid vertices: "
+                       "use fewer targets")
 
 
 def parse(text: str, origin: str = "<map>") -> WorldMap:
@@ -188,7 +197,8 @@ def parse(text: str, origin: str = "<map>") -> WorldMap:
         except occupancy.OccupancyError as exc:
             raise MapError(str(exc)) from None
         return parse(converted, origin)
-    unknown = set(data) - {"name", "boundary", "obstacles", "grid", "robots", "start"}
+    unknown = set(data) - {"name", "boundary", "obstacles", "grid", "robots", "start",
+                           "targets"}
     if unknown:
         raise MapError(f"map {origin} has unknown keys {sorted(unknown)}")
     if "boundary" not in data:
@@ -235,5 +245,12 @@ def parse(text: str, origin: str = "<map>") -> WorldMap:
                 if math.dist(start[i], start[j]) < 1e-6 * side:
                     raise MapError(f"starts {j + 1} and {i + 1} are the same point: robots "
                                    "on one point cannot measure a bearing to each other")
+    targets: tuple[XY, ...] = ()
+    if data.get("targets") is not None:
+        targets = tuple(_points(data["targets"], "targets", 1))
+        for i, p in enumerate(targets):
+            if not free.covers(Point(p)):
+                raise MapError(f"target {i + 1} {list(p)} is not in the free space: move it "
+                               "inside the boundary and outside every obstacle")
     shapely.prepare(free)
-    return WorldMap(name, boundary, obstacles, free, side, rs, rc, start, text)
+    return WorldMap(name, boundary, obstacles, free, side, rs, rc, start, text, targets)

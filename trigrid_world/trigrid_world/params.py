@@ -9,7 +9,7 @@ from typing import Any
 
 from trigrid_agent import policy as policies
 from trigrid_agent.parameters import param
-from trigrid_agent.robot import RobotParams
+from trigrid_agent.robot import MODES, RobotParams
 
 from .mapfile import MapError, WorldMap, check_enough_vertices, load
 from .world import WorldConfig
@@ -41,14 +41,20 @@ class RunParams:
     mode: str = param("search", "search (stop rule, eq. 5) or patrol (no stop rule)")
     patrol_steps: int = param(0, "patrol: steps after T^ was first covered; 0: 20 ceil(|T^|/n)",
                               0, 10_000_000)
+    targets: int = param(0, "search for this many hidden targets, random on T^ (a map with "
+                         "its own targets: their number)", 0, 1_000_000)
 
     def __post_init__(self) -> None:
         # Checked here, not only when robots are built, so that a world node started with an
         # unknown policy refuses at once instead of waiting for robots that would refuse.
         try:
-            policies.check(self.policy)
+            policies.check(self.policy, self.mode if self.mode in MODES else None)
         except ValueError as exc:
             raise MapError(str(exc)) from None
+        if self.targets < 0:
+            raise MapError(f"targets must be 0 or more, got {self.targets}")
+        if self.targets and self.mode == "patrol":
+            raise MapError("targets are for a search (--mode search): a patrol never stops")
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)
@@ -78,7 +84,13 @@ class RunParams:
         wmap = load(self.map).with_params(
             self.side or None, self.sensing_range or None, self.comm_range or None
         )
-        check_enough_vertices(wmap)
+        check_enough_vertices(wmap, self.targets)
+        if wmap.targets and self.targets not in (0, len(wmap.targets)):
+            raise MapError(f"map {wmap.name} places its own {len(wmap.targets)} targets: drop "
+                           "--targets, or use a map without targets")
+        if wmap.targets and self.mode == "patrol":
+            raise MapError(f"map {wmap.name} places targets, which are for a search: a patrol "
+                           "never stops (use --mode search)")
         return wmap
 
     def world_config(self) -> WorldConfig:
@@ -89,6 +101,7 @@ class RunParams:
             max_steps=self.max_steps,
             mode=self.mode,
             patrol_steps=self.patrol_steps,
+            targets=self.targets,
             message_loss=self.message_loss,
             comm_delay=self.comm_delay,
         )
@@ -110,6 +123,7 @@ class RunParams:
                 policy=self.policy,
                 max_delay=self.comm_delay,
                 mode=self.mode,
+                targets=self.targets or (len(wmap.targets) if wmap is not None else 0),
             )
         except ValueError as exc:
             raise MapError(str(exc)) from None
@@ -117,4 +131,4 @@ class RunParams:
     def resolved(self, wmap: WorldMap) -> RunParams:
         """The same parameters with the map's ranges filled in."""
         return replace(self, side=wmap.side, sensing_range=wmap.sensing_range,
-                       comm_range=wmap.comm_range)
+                       comm_range=wmap.comm_range, targets=self.targets or len(wmap.targets))

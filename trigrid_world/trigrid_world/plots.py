@@ -220,20 +220,82 @@ def consensus_figure(run: BagRun, path: Path) -> Path:
     return path
 
 
+def patrol_figure(run: BagRun, path: Path) -> Path | None:
+    """A patrol: each vertex's idleness averaged over the window after first coverage, as a
+    heat map on the grid, and the average and worst idleness over time, per |T^|/n."""
+    wmap = _map(run)
+    idle = run.idleness(wmap)
+    if idle is None or not idle.steps:
+        return None
+    unit = len(idle.labels) / len(run.robot_ids)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 9), constrained_layout=True,
+                                      height_ratios=(3, 2))
+    _draw_world(top, wmap, None)
+    pts = np.array([idle.grid.vertex(lb) for lb in idle.labels])
+    dots = top.scatter(pts[:, 0], pts[:, 1], c=idle.per_vertex / unit, cmap="viridis", s=18,
+                       zorder=3)
+    fig.colorbar(dots, ax=top, label="mean idleness [|T^|/n steps]")
+    top.set_title(f"Idleness per vertex over {len(idle.steps)} steps — {_title(run)}, "
+                  f"policy {run.info['policy']}")
+    bottom.plot(idle.steps, np.array(idle.average) / unit, label="average over T^")
+    bottom.plot(idle.steps, np.array(idle.worst) / unit, label="worst vertex")
+    bottom.axhline(0.5, color="black", ls="--", lw=0.8,
+                   label="evenly spaced on a Hamiltonian cycle: average 0.5, worst 1.0")
+    bottom.axhline(1.0, color="black", ls="--", lw=0.8)
+    bottom.set_xlabel("step k")
+    bottom.set_ylabel("idleness [|T^|/n steps]")
+    bottom.grid(alpha=0.3)
+    bottom.legend(fontsize=8)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def targets_figure(run: BagRun, path: Path) -> Path | None:
+    """A target search: the trajectories, faint, and each target with the step it was found
+    and the robot that found it."""
+    last = run.steps[-1] if run.steps else None
+    if last is None or not len(last.targets):
+        return None
+    wmap = _map(run)
+    fig, ax = plt.subplots(figsize=(8, 6), constrained_layout=True)
+    _draw_world(ax, wmap, None)
+    track = np.array([s.positions for s in run.steps])
+    for idx, rid in enumerate(run.robot_ids):
+        ax.plot(track[:, idx, 0], track[:, idx, 1], color=_colour(rid), lw=0.7, alpha=0.45,
+                zorder=3)
+    for (x, y), k, by in zip(last.targets, last.target_found_step, last.target_found_by,
+                             strict=True):
+        found = k >= 0
+        ax.scatter([x], [y], marker="*", s=220, zorder=6, edgecolor="black",
+                   color=_colour(by) if found else "white")
+        ax.annotate(f"step {k}, robot {by}" if found else "not found", (x, y),
+                    xytext=(6, 6), textcoords="offset points", fontsize=8, zorder=7)
+    ax.set_title(f"Targets and when they were found — {_title(run)}, "
+                 f"policy {run.info['policy']}")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def run_figures(run: BagRun, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
-    return [
+    figures = [
         positions_figure(run, out / "fig2_positions.png"),
         trajectories_figure(run, out / "fig3_trajectories.png"),
         coverage_figure(run, out / "coverage.png"),
         consensus_figure(run, out / "consensus.png"),
     ]
+    if run.mode == "patrol":
+        figures.append(patrol_figure(run, out / "idleness.png"))
+    figures.append(targets_figure(run, out / "targets.png"))
+    return [f for f in figures if f is not None]
 
 
-def sweep_axes(ax: Axes, rows: list[dict], title: str) -> None:
-    """Fig. 4: search duration vs number of robots, one median curve and interquartile band
-    per policy, and the median lower bound (dashed): how far each policy is from the best any
-    team could do."""
+def _median_curves(ax: Axes, rows: list[dict], column: str, label: str = "",
+                   ls: str = "-") -> int:
+    """One median curve with its interquartile band per policy of `column` against the robot
+    count; returns how many rows had no value (incomplete runs)."""
     from .sweep import policies_of
 
     ns = sorted({int(r["robots"]) for r in rows})
@@ -244,39 +306,84 @@ def sweep_axes(ax: Axes, rows: list[dict], title: str) -> None:
         xs, med, q1, q3 = [], [], [], []
         for n in ns:
             sel = [r for r in mine if int(r["robots"]) == n]
-            steps = [int(r["search_steps"]) for r in sel if completed(r)]
-            fail += len(sel) - len(steps)
-            if steps:
-                q = np.percentile(steps, [25, 50, 75])
+            values = [float(r[column]) for r in sel
+                      if r.get(column) not in (None, "") and (column != "search_steps"
+                                                              or completed(r))]
+            fail += len(sel) - len(values)
+            if values:
+                q = np.percentile(values, [25, 50, 75])
                 xs.append(n)
                 q1.append(q[0])
                 med.append(q[1])
                 q3.append(q[2])
         ax.fill_between(xs, q1, q3, color=colour, alpha=0.2, lw=0)
-        ax.plot(xs, med, marker="o", ms=4, color=colour, label=f"{policy}: median, IQR band")
+        ax.plot(xs, med, marker="o", ms=4, color=colour, ls=ls,
+                label=f"{policy}{label}: median, IQR band")
+    ax.set_xticks(ns)
+    ax.set_xlabel("number of robots")
+    ax.grid(alpha=0.3)
+    return fail
+
+
+def _incomplete(ax: Axes, fail: int, what: str = "incomplete runs") -> None:
+    if fail:
+        ax.text(0.99, 0.70, f"{what}: {fail}", transform=ax.transAxes, ha="right", va="top",
+                color="tab:red")
+
+
+def sweep_axes(ax: Axes, rows: list[dict], title: str) -> None:
+    """Fig. 4: search duration vs number of robots, one median curve and interquartile band
+    per policy, and the median lower bound (dashed): how far each policy is from the best any
+    team could do."""
+    fail = _median_curves(ax, rows, "search_steps")
     # the bound depends on the starts, not the policy: one value per (robots, seed)
     bounds: dict[int, dict[int, int]] = {}
     for r in rows:
         if r.get("lower_bound") not in (None, ""):
             bounds.setdefault(int(r["robots"]), {})[int(r["seed"])] = int(r["lower_bound"])
-    lb_ns = [n for n in ns if bounds.get(n)]
+    lb_ns = sorted(n for n in bounds if bounds[n])
     if lb_ns:
         ax.plot(lb_ns, [float(np.median(list(bounds[n].values()))) for n in lb_ns], ls="--",
                 color="black", lw=1.2, label="lower bound (median)")
-    ax.set_xlabel("number of robots")
     ax.set_ylabel("search duration [stage-2 steps]")
-    ax.set_xticks(ns)
-    ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    if fail:
-        ax.text(0.99, 0.70, f"incomplete runs: {fail}", transform=ax.transAxes,
-                ha="right", va="top", color="tab:red")
+    _incomplete(ax, fail)
     ax.set_title(title)
 
 
-def sweep_figure(rows: list[dict], path: Path, title: str) -> Path:
-    fig, ax = plt.subplots(figsize=(7.5, 4.5), constrained_layout=True)
-    sweep_axes(ax, rows, title)
+def patrol_axes(avg: Axes, worst: Axes, rows: list[dict], title: str) -> None:
+    """A patrol sweep: average and worst idleness per |T^|/n against the robot count, with
+    what n robots evenly spaced on a Hamiltonian cycle would give (0.5 and 1.0)."""
+    for ax, column, ref, what in ((avg, "idleness_average_norm", 0.5, "average"),
+                                  (worst, "idleness_worst_norm", 1.0, "worst")):
+        fail = _median_curves(ax, rows, column)
+        ax.axhline(ref, ls="--", color="black", lw=1.0,
+                   label=f"evenly spaced on a Hamiltonian cycle ({ref:g})")
+        ax.set_ylabel(f"{what} idleness [|T^|/n steps]")
+        ax.legend(fontsize=8)
+        _incomplete(ax, fail, "runs without a patrol window")
+    avg.set_title(title)
+
+
+def targets_axes(ax: Axes, rows: list[dict], title: str) -> None:
+    """A target-search sweep: stage-2 steps until every target was found, and until every
+    robot knew (dotted), against the robot count."""
+    fail = _median_curves(ax, rows, "targets_found_steps", ", all found")
+    _median_curves(ax, rows, "targets_known_steps", ", all known to all", ls=":")
+    ax.set_ylabel("stage-2 steps")
+    ax.legend(fontsize=8)
+    _incomplete(ax, fail, "runs with a target not found")
+    ax.set_title(title)
+
+
+def sweep_figure(rows: list[dict], path: Path, title: str, mode: str = "search") -> Path:
+    if mode == "patrol":
+        fig, (a, b) = plt.subplots(2, 1, figsize=(7.5, 7.5), constrained_layout=True,
+                                   sharex=True)
+        patrol_axes(a, b, rows, title)
+    else:
+        fig, ax = plt.subplots(figsize=(7.5, 4.5), constrained_layout=True)
+        (targets_axes if mode == "targets" else sweep_axes)(ax, rows, title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

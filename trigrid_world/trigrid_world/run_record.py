@@ -123,6 +123,9 @@ def world_state_msg(world: World) -> tm.WorldState:
         vertices=s.vertices,
         visited=s.visited,
         coverage=s.coverage,
+        targets=[convert.point(x, y) for x, y in s.targets],
+        target_found_step=list(s.target_found_step),
+        target_found_by=list(s.target_found_by),
     )
 
 

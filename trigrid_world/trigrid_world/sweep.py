@@ -28,7 +28,13 @@ import yaml
 from .params import RunParams
 
 COLUMNS = ["robots", "seed", "policy", "vertices", "consensus_steps", "search_steps", "complete",
-           "lower_bound", "lb_ratio", "radio_bytes_per_robot_step"]
+           "lower_bound", "lb_ratio", "radio_bytes_per_robot_step",
+           # patrol runs (empty otherwise): idleness per |T^|/n over the window
+           "idleness_average_norm", "idleness_worst_norm",
+           # target searches (empty otherwise): stage-2 steps until the last target was found,
+           # and until every live robot knew all of them
+           "targets_found_steps", "targets_known_steps"]
+SWEEP_MODES = ("search", "patrol", "targets")  # targets: a search for --targets N targets
 Key = tuple[str, int, int]  # (policy, robots, seed)
 
 
@@ -52,7 +58,19 @@ def one_run(params: RunParams, engine: str) -> dict:
                 raise SweepError(f"run failed: {r.stderr.strip().splitlines()[-1:]}")
             s = json.loads((out / "summary.json").read_text())
     return {"robots": params.robots, "seed": params.seed, "policy": params.policy,
-            **{k: s.get(k) for k in COLUMNS[3:]}}
+            **{k: s.get(k) for k in COLUMNS[3:]}} | target_steps(s)
+
+
+def target_steps(summary: dict) -> dict:
+    """A target search's stage-2 steps until all targets were found and until all knew,
+    from its summary (empty columns for other runs or targets not found)."""
+    k0, targets = summary.get("consensus_steps"), summary.get("targets")
+    if k0 is None or not targets:
+        return {}
+    found = [t["found_step"] for t in targets]
+    known = summary.get("targets_known_step")
+    return {"targets_found_steps": max(found) - k0 if None not in found else None,
+            "targets_known_steps": known - k0 if known is not None else None}
 
 
 def run_shipped(task: tuple[RunParams, str | None], engine: str) -> dict:
@@ -232,26 +250,41 @@ def policies_of(rows: list[dict]) -> list[str]:
     return [p for p in POLICIES if p in names] + sorted(names - set(POLICIES))
 
 
-def table(rows: list[dict]) -> str:
-    """Per policy and robot count: runs, completed, search-step quartiles, median lb_ratio."""
+TABLES = {  # mode -> (what, columns as (header, CSV column))
+    "search": ("search steps and lb_ratio", (("median", "search_steps"), ("q25", "search_steps"),
+                                             ("q75", "search_steps"), ("lb_ratio", "lb_ratio"))),
+    "patrol": ("idleness per |T^|/n, median", (("average", "idleness_average_norm"),
+                                               ("worst", "idleness_worst_norm"))),
+    "targets": ("stage-2 steps, median", (("all found", "targets_found_steps"),
+                                          ("all known", "targets_known_steps"))),
+}
+
+
+def table(rows: list[dict], mode: str = "search") -> str:
+    """Per policy and robot count: runs, completed, and the mode's figures (search steps with
+    quartiles and lb_ratio; idleness; steps to find the targets)."""
     import numpy as np
 
+    what, columns = TABLES[mode]
     lines: list[str] = []
     for policy in policies_of(rows):
         if lines:
             lines.append("")
-        lines += [f"policy {policy}: search steps (median, quartiles) and median lb_ratio",
-                  "robots  runs  complete  median     q25     q75  lb_ratio"]
+        lines += [f"policy {policy}: {what}",
+                  "robots  runs  complete" + "".join(f"{h:>10s}" for h, _ in columns)]
         mine = [r for r in rows if r["policy"] == policy]
         for n in sorted({int(r["robots"]) for r in mine}):
             sel = [r for r in mine if int(r["robots"]) == n]
             ok = [r for r in sel if completed(r)]
-            steps = [int(r["search_steps"]) for r in ok]
-            q = np.percentile(steps, [50, 25, 75]) if steps else [float("nan")] * 3
-            ratios = [float(r["lb_ratio"]) for r in ok if r.get("lb_ratio") not in (None, "")]
-            lb = float(np.median(ratios)) if ratios else float("nan")
-            lines.append(f"{n:6d}  {len(sel):4d}  {len(ok):8d}  {q[0]:6.0f}  {q[1]:6.0f}  "
-                         f"{q[2]:6.0f}  {lb:8.2f}")
+            cells = []
+            for header, column in columns:
+                among = ok if column in ("search_steps", "lb_ratio") else sel
+                values = [float(r[column]) for r in among if r.get(column) not in (None, "")]
+                pct = {"q25": 25, "q75": 75}.get(header, 50)
+                v = float(np.percentile(values, pct)) if values else float("nan")
+                cells.append(f"{v:10.2f}" if column.startswith(("lb_", "idleness"))
+                             else f"{v:10.0f}")
+            lines.append(f"{n:6d}  {len(sel):4d}  {len(ok):8d}" + "".join(cells))
     return "\n".join(lines)
 
 

@@ -54,12 +54,17 @@ class WorldConfig:
     comm_delay: int = 0
     mode: str = "search"
     patrol_steps: int = 0     # patrol: the window after first coverage; 0: 20 ceil(|T^|/n)
+    targets: int = 0          # target search: this many hidden targets, random on T^
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise MapError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
         if self.patrol_steps < 0:
             raise MapError(f"patrol_steps must be positive, got {self.patrol_steps}")
+        if self.targets < 0:
+            raise MapError(f"targets must be 0 or more, got {self.targets}")
+        if self.targets and self.mode == "patrol":
+            raise MapError("targets are for a search: a patrol never stops")
         if not 1 <= self.robots <= MAX_ROBOTS:
             raise MapError(f"robots must be between 1 and {MAX_ROBOTS}, got {self.robots}")
         if self.seed < 0:
@@ -93,6 +98,9 @@ class Snapshot:
     first_visits: tuple[int, ...] = ()
     path_lengths: tuple[float, ...] = ()
     events: tuple[str, ...] = ()
+    targets: tuple[XY, ...] = ()
+    target_found_step: tuple[int, ...] = ()   # -1: not found yet
+    target_found_by: tuple[int, ...] = ()     # 0: not found yet
 
 
 def random_starts(wmap: WorldMap, n: int, rng: np.random.Generator) -> list[XY]:
@@ -243,6 +251,12 @@ class World:
         self._idle_worst = 0
         self._idle_steps = 0
         self._stopped_run = 0
+        # target search: the hidden targets (the map's now, random ones once T^ is known),
+        # (step, robot) of each find, and how many finds each robot says it knows of
+        self.targets: list[XY] = list(self.wmap.targets)
+        self.found: list[tuple[int, int] | None] = [None] * len(self.targets)
+        self.targets_known: dict[int, int] = {i: 0 for i in self.robot_ids}
+        self.targets_known_step: int | None = None
         # Caches, all exact: a step asks for each robot's neighbours twice (observation,
         # relay); a robot on an agreed grid senses the same few vertices from the same
         # position again and again; the same segment is checked against W again and again.
@@ -331,8 +345,17 @@ class World:
             out.append(SensedVertex(x, y, bool(fr), bool(rc)))
         return out
 
+    def _targets_near(self, i: int) -> list[int]:
+        """The targets robot i detects: it is in stage 2 and they are within rs."""
+        if not self.targets or self.stages[i] != SEARCH:
+            return []
+        p = self.positions[i]
+        reach = self.wmap.sensing_range + SLACK * self.wmap.side
+        return [t for t, q in enumerate(self.targets) if math.dist(p, q) <= reach]
+
     def observation(self, i: int) -> Observation:
         x, y = self.frames[i].from_world(self.positions[i])
+        f = self.frames[i]
         return Observation(
             step=self.k,
             robot_id=i,
@@ -342,6 +365,7 @@ class World:
             neighbours=tuple(self.neighbours_of(i)),
             sensed=tuple(self.sense(i)),
             finished=self.done,
+            targets=tuple(f.from_world(self.targets[t]) for t in self._targets_near(i)),
         )
 
     def inbox(self, i: int) -> list[RadioMessage]:
@@ -389,6 +413,7 @@ class World:
         self.grids[i] = Grid(move.theta, move.qx, move.qy, self.wmap.side)
         self.stages[i] = status.stage
         self.stopped[i] = status.stopped
+        self.targets_known[i] = status.targets_known
         p = self.positions[i]
         t = self.frames[i].to_world((move.tx, move.ty))
         d = math.hypot(t[0] - p[0], t[1] - p[1])
@@ -445,6 +470,8 @@ class World:
                     self._end(f"patrol window of {self.patrol_end - self.complete_step} "
                               "steps done")
                     return
+        if self.targets and self._score_targets():
+            return
         if self.live and all(self.stopped[i] for i in self.live):
             self._stopped_run += 1
         else:
@@ -455,6 +482,19 @@ class World:
             self._end("every robot was lost")
         elif self.k >= self.config.max_steps:
             self._end(f"max_steps ({self.config.max_steps}) reached")
+
+    def _score_targets(self) -> bool:
+        """Record new finds (lower id first); end the run once every live robot knows all."""
+        for i in sorted(self.live):
+            for t in self._targets_near(i):
+                if self.found[t] is None:
+                    self.found[t] = (self.k, i)
+        everyone = all(self.targets_known[i] >= len(self.targets) for i in self.live)
+        if self.live and all(self.found) and everyone:
+            self.targets_known_step = self.k
+            self._end(f"all {len(self.targets)} targets found and known to every robot")
+            return True
+        return False
 
     def _patrol_score(self) -> None:
         """Idleness now: per vertex, steps since any robot last visited it."""
@@ -503,6 +543,18 @@ class World:
         self.vertices = set(dist)
         self.farthest = max(dist.values(), default=0)
         self.lower_bound = lower_bound(len(dist), len(self.live), self.farthest)
+        if self.config.targets and not self.wmap.targets:
+            # hidden on vertices of T^, drawn from the seed; T^ bounds how many fit
+            rng = np.random.default_rng([self.config.seed, 0, 2])
+            pool = sorted(dist)
+            picks = rng.choice(len(pool), size=min(self.config.targets, len(pool)),
+                               replace=False)
+            self.targets = [ref.vertex(pool[int(j)]) for j in sorted(picks)]
+            self.found = [None] * len(self.targets)
+            if len(self.targets) < self.config.targets:
+                self.events.setdefault(self.k, []).append(
+                    f"T^ holds {len(pool)} vertices: {len(pool)} targets hidden, "
+                    f"not {self.config.targets}")
 
     # ------------------------------------------------------------ robot loss
     def mark_lost(self, i: int) -> None:
@@ -546,6 +598,9 @@ class World:
             first_visits=tuple(self.first_visits[i] for i in ids),
             path_lengths=tuple(self.path_length[i] for i in ids),
             events=tuple(self.events.get(self.k, ())),
+            targets=tuple(self.targets),
+            target_found_step=tuple(f[0] if f else -1 for f in self.found),
+            target_found_by=tuple(f[1] if f else 0 for f in self.found),
         )
 
     def progress(self) -> dict[str, float | int]:
@@ -597,4 +652,17 @@ class World:
                                 if self.radio_bytes else 0.0),
             "grid_heading_spread": self.grid_spread(),
             "mode": self.config.mode,
-        } | self.idleness()
+        } | self.idleness() | self.target_summary()
+
+    def target_summary(self) -> dict:
+        """A target search's finds: where each target is (world frame), when and by whom it
+        was found, and when every live robot knew all of them."""
+        if not (self.targets or self.config.targets):
+            return {}
+        return {
+            "targets": [{"x": round(p[0], 9), "y": round(p[1], 9),
+                         "found_step": f[0] if f else None, "found_by": f[1] if f else None}
+                        for p, f in zip(self.targets, self.found, strict=True)],
+            "targets_found": sum(f is not None for f in self.found),
+            "targets_known_step": self.targets_known_step,
+        }

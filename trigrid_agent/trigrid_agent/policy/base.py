@@ -8,6 +8,7 @@ policy keeps the stop rule (5): with no unvisited vertex in the map, the robot s
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -25,17 +26,23 @@ class View:
     unreachable: tuple[Label, ...] = ()  # free neighbours whose edge leaves W
     others: dict[int, Point] = field(default_factory=dict)  # robots within rc, own frame
     claims: dict[int, Label] = field(default_factory=dict)  # peers' targets, our labels
-    step: int = 0
+    step: int = 0                        # the step clock, which every robot shares
+    visits: Mapping[Label, int] = field(default_factory=dict)  # last visits, if shared
+    edges: Mapping[Label, int] = field(default_factory=dict)   # 1 + blocked mask, if shared
 
 
 class Policy:
-    """Base class: choose where to go next; None to stay (eq. 5)."""
+    """Base class: choose where to go next; None to stop (eq. 5), `view.here` to wait."""
 
     name = ""
+    modes: tuple[str, ...] = ("search", "patrol")  # a search policy patrols by eq. (4) alone
+    uses_visits = False  # the robot keeps last visits and shares them over the radio
+    uses_edges = False   # the robot keeps each visited vertex's blocked edges and shares them
 
-    def __init__(self, rng: np.random.Generator, me: int = 0) -> None:
+    def __init__(self, rng: np.random.Generator, me: int = 0, team: int = 1) -> None:
         self.rng = rng
-        self.me = me  # the robot's own id: ties between robots go to the lower id
+        self.me = me      # the robot's own id: ties between robots go to the lower id
+        self.team = team  # robots in the team; ids are 1..team
 
     def choose(self, view: View) -> Label | None:
         raise NotImplementedError

@@ -20,8 +20,8 @@ from .base import Policy, View
 class Nearest(Policy):
     name = "nearest"
 
-    def __init__(self, rng: np.random.Generator, me: int = 0) -> None:
-        super().__init__(rng, me)
+    def __init__(self, rng: np.random.Generator, me: int = 0, team: int = 1) -> None:
+        super().__init__(rng, me, team)
         self.reset()
 
     def reset(self) -> None:

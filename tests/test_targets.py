@@ -1,0 +1,136 @@
+"""Target search (issue 10, part 3): hidden targets, found within rs by robots in stage 2,
+news of a find spreads over the radio, a robot stops once it knows all are found. The finds
+are recomputed here from the run's own positions and replies, not taken from the world."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+
+import pytest
+import yaml
+
+from conftest import TRIGRID
+from trigrid_agent.messages import SEARCH
+from trigrid_world import cli, engine
+from trigrid_world.bagfile import read
+from trigrid_world.params import RunParams
+from trigrid_world.sweep import target_steps
+
+MAP = {
+    "name": "hall",
+    "boundary": [[0, 0], [14, 0], [14, 9], [0, 9]],
+    "obstacles": [[[5, 3], [6, 3], [6, 6], [5, 6]]],
+    "grid": {"side": 1.0},
+    "robots": {"sensing_range": 1.0, "comm_range": 2.0},
+    "targets": [[12.2, 7.7], [1.3, 8.1], [9.0, 1.0]],
+}
+
+
+def map_file(tmp_path) -> str:
+    p = tmp_path / "hall.yaml"
+    p.write_text(yaml.safe_dump(MAP))
+    return str(p)
+
+
+def recompute(params: RunParams) -> tuple[dict, list, int | None, list]:
+    """(summary, [(found step, by)] per target, step when every robot knew all, replies)."""
+    world, robots = engine.build(params)
+    targets = list(world.targets)
+    found: list = [None] * len(targets)
+    known_at: list[int] = []
+    stopped_knowing: list[bool] = []
+    rs = world.wmap.sensing_range
+
+    def on_step(w, exchange) -> None:
+        nonlocal targets, found
+        if not targets and w.targets:            # random ones appear with T^
+            targets, found = list(w.targets), [None] * len(w.targets)
+        n = len(targets)
+        for i in sorted(w.live):
+            if w.stages[i] != SEARCH:
+                continue
+            for t, q in enumerate(targets):
+                if found[t] is None and math.dist(w.positions[i], q) <= rs + 1e-3:
+                    found[t] = (w.k, i)
+        knows = [exchange.replies[i].status.targets_known for i in sorted(w.live)]
+        stopped_knowing.extend(r.status.stopped for r in exchange.replies.values()
+                               if r.status.targets_known >= n > 0)
+        if n and not known_at and all(found) and min(knows) >= n:
+            known_at.append(w.k)
+
+    engine.drive(world, robots, on_step)
+    return world.summary(), found, (known_at[0] if known_at else None), stopped_knowing
+
+
+def test_a_maps_targets_are_found_where_and_when_the_positions_say(tmp_path):
+    params = RunParams(map=map_file(tmp_path), robots=4, seed=2, policy="split")
+    s, found, known_at, stopped = recompute(params)
+    assert [(t["x"], t["y"]) for t in s["targets"]] == [tuple(p) for p in MAP["targets"]]
+    assert [(t["found_step"], t["found_by"]) for t in s["targets"]] == found
+    assert None not in found and s["targets_found"] == 3
+    assert s["targets_known_step"] == known_at is not None
+    assert s["end_reason"] == "all 3 targets found and known to every robot"
+    assert stopped and all(stopped), "a robot that knows all targets are found stops"
+
+
+def test_random_targets_sit_on_distinct_vertices_of_t_hat_and_follow_the_seed():
+    one = engine.run(RunParams(map="corridors", robots=5, seed=2, targets=6))
+    again = engine.run(RunParams(map="corridors", robots=5, seed=2, targets=6))
+    other = engine.run(RunParams(map="corridors", robots=5, seed=3, targets=6))
+    assert one.targets == again.targets != other.targets
+    labels = [one.reference.label(p) for p in one.targets]
+    assert len(set(labels)) == 6 and set(labels) <= one.vertices
+    s, found, known_at, _ = recompute(RunParams(map="corridors", robots=5, seed=2, targets=6))
+    assert [(t["found_step"], t["found_by"]) for t in s["targets"]] == found
+    assert s["targets_known_step"] == known_at
+
+
+def test_finds_travel_over_the_radio():
+    """Some robot knows of more targets than it found itself: the rest came by radio."""
+    world, robots = engine.build(RunParams(map="paper_like", robots=6, seed=1, targets=5))
+    engine.drive(world, robots)
+    s = world.summary()
+    for i, r in robots.items():
+        own = sum(t["found_by"] == i for t in s["targets"])
+        if len(r.finds.states) > own:
+            return
+    pytest.fail("no robot learnt of a find it did not make")
+
+
+def test_target_steps_for_the_sweep():
+    s = {"consensus_steps": 10, "targets_known_step": 90,
+         "targets": [{"found_step": 30}, {"found_step": 55}]}
+    assert target_steps(s) == {"targets_found_steps": 45, "targets_known_steps": 80}
+    s["targets"].append({"found_step": None})
+    assert target_steps(s)["targets_found_steps"] is None
+    assert target_steps({"consensus_steps": 3}) == {}
+
+
+def test_a_ros_target_run_gives_the_direct_run_and_its_bag_holds_the_finds(tmp_path):
+    args = ["--map", "corridors", "--robots", "3", "--seed", "4", "--targets", "3", "--quiet",
+            "--no-plot"]
+    out = {}
+    for name, extra in (("direct", ["--engine", "direct"]), ("ros", ["--in-process"])):
+        r = subprocess.run([str(TRIGRID), "run", *args, *extra, "--out", str(tmp_path / name)],
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        out[name] = json.loads((tmp_path / name / "summary.json").read_text())
+    keys = ("steps", "targets", "targets_known_step", "path_lengths", "end_reason")
+    assert {k: out["ros"][k] for k in keys} == {k: out["direct"][k] for k in keys}
+    run = read(tmp_path / "ros" / "bag")
+    last = run.steps[-1]
+    assert [[round(x, 9), round(y, 9)] for x, y in last.targets] == [
+        [t["x"], t["y"]] for t in out["ros"]["targets"]]
+    assert list(last.target_found_step) == [t["found_step"] for t in out["ros"]["targets"]]
+    assert list(last.target_found_by) == [t["found_by"] for t in out["ros"]["targets"]]
+    pics = cli.main(["inspect", str(tmp_path / "ros" / "bag"), "--plot", str(tmp_path / "p")])
+    assert pics == 0 and (tmp_path / "p" / "targets.png").stat().st_size > 10_000
+
+
+def test_a_map_with_targets_refuses_another_count(tmp_path, capsys):
+    code = cli.main(["run", "--map", map_file(tmp_path), "--targets", "2", "--out",
+                     str(tmp_path / "o"), "--engine", "direct"])
+    err = capsys.readouterr().err
+    assert code == 2 and "places its own 3 targets" in err and not (tmp_path / "o").exists()

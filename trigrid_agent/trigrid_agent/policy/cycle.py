@@ -1,0 +1,182 @@
+"""`cycle`: the team patrols one closed walk over the whole map, evenly spaced on the step clock.
+
+Until its map is complete (no unvisited vertex known), a robot searches as `split` does. A
+complete map is T^ itself, and the robots of one grid share its labels, so every robot works
+out the same closed walk over it (`tour`) with no message sent. Robot i of n owns a slot that
+stands on walk position (k + (i - 1) L / n) mod L at step k of the shared step clock: n slots
+evenly spaced along the walk of length L, each a vertex a step ahead, so once every robot is
+on its slot each vertex is passed about every L / n steps. A robot joins after its search at
+the first walk position it can reach no later than its slot does, waits there for the slot,
+and from then on walks the walk in order, waiting whenever it is ahead of its slot.
+
+The walk goes along free edges only: walls thinner than a side lie between free vertices. A
+robot on a vertex knows which of its six edges are free (it senses them), so each visited
+vertex's blocked-edge mask travels over the radio with the map (`RadioMessage.edges`), and a
+complete map with every mask is the same in every robot.
+
+What this assumes beyond the search: the shared step clock (sim time on /clock; a real team
+keeps its clocks in sync) and ids 1..n. A lost robot leaves its slot empty: the vertices
+behind it wait up to twice as long.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable
+from functools import lru_cache
+
+from ..grid import NEIGHBOUR_OFFSETS, Label
+from . import paths
+from .base import View
+from .split import Split
+
+Masks = frozenset[tuple[Label, int]]  # (vertex, 1 + mask of its blocked edges)
+
+
+def _free_steps(masks: dict[Label, int]) -> Callable[[Label], list[Label]]:
+    """The neighbours of a vertex along free edges: both ends must say the edge is free."""
+    def steps(u: Label) -> list[Label]:
+        out = []
+        mu = masks[u] - 1
+        for i, (da, db) in enumerate(NEIGHBOUR_OFFSETS):
+            w = (u[0] + da, u[1] + db)
+            if w in masks and not mu >> i & 1 and not (masks[w] - 1) >> ((i + 3) % 6) & 1:
+                out.append(w)
+        return out
+    return steps
+
+
+def _path(steps: Callable[[Label], list[Label]], start: Label,
+          goal: Callable[[Label], bool]) -> list[Label]:
+    """The vertices after `start` up to the nearest one that satisfies `goal` (breadth-first,
+    in NEIGHBOUR_OFFSETS order, so every robot finds the same path)."""
+    parent: dict[Label, Label] = {start: start}
+    queue = deque([start])
+    while queue:
+        u = queue.popleft()
+        for w in steps(u):
+            if w in parent:
+                continue
+            parent[w] = u
+            if goal(w):
+                return paths.path_to(parent, start, w)
+            queue.append(w)
+    raise ValueError("the vertices are not connected along free edges")
+
+
+def component(masks: dict[Label, int], start: Label) -> set[Label]:
+    """The vertices joined to `start` along free edges. T^ is joined to the robots' vertices
+    at the end of stage 1, so a robot that ended stage 1 in a pocket (a room whose only
+    edges to the rest are blocked) patrols the pocket: its T^ part is all it can reach."""
+    steps = _free_steps(masks)
+    seen, todo = {start}, [start]
+    while todo:
+        for w in steps(todo.pop()):
+            if w not in seen:
+                seen.add(w)
+                todo.append(w)
+    return seen
+
+
+@lru_cache(maxsize=8)
+def tour(vertices: Masks) -> tuple[Label, ...]:
+    """A closed walk through every vertex along free edges: consecutive entries, and the last
+    and the first, are joined by a free edge. `vertices` pairs each vertex with 1 + the mask
+    of its neighbours not reachable along a free edge (bit i: NEIGHBOUR_OFFSETS[i]).
+
+    From the lowest label, greedily to the unwalked neighbour with the fewest unwalked
+    neighbours of its own (Warnsdorff's rule: no dead ends left behind to come back for), ties
+    to the smallest turn; with none left, along a shortest path to the nearest unwalked
+    vertex; at the end, back to the start. Deterministic: a function of the set alone."""
+    masks = dict(vertices)
+    if not masks:
+        return ()
+    steps = _free_steps(masks)
+    start = min(masks)
+    left = set(masks) - {start}
+    walk = [start]
+    u, heading = start, 0
+    while left:
+        options = []
+        for w in steps(u):
+            if w in left:
+                i = NEIGHBOUR_OFFSETS.index((w[0] - u[0], w[1] - u[1]))
+                onward = sum(x in left for x in steps(w))
+                turn = min((i - heading) % 6, (heading - i) % 6)
+                options.append((onward, turn, i, w))
+        if options:
+            _, _, heading, w = min(options)
+            step = [w]
+        else:
+            step = _path(steps, u, left.__contains__)
+            prev = step[-2] if len(step) > 1 else u
+            heading = NEIGHBOUR_OFFSETS.index((step[-1][0] - prev[0], step[-1][1] - prev[1]))
+        walk.extend(step)
+        left.difference_update(step)
+        u = step[-1]
+    if len(walk) > 1 and start not in steps(u):
+        walk.extend(_path(steps, u, start.__eq__)[:-1])
+    return tuple(walk)
+
+
+class Cycle(Split):
+    name = "cycle"
+    modes = ("patrol",)
+    uses_edges = True
+
+    def reset(self) -> None:
+        super().reset()
+        self.walk: tuple[Label, ...] = ()
+        self.walk_of = -1       # the visited count the walk was made for
+        self.at: int | None = None  # the walk position the robot stands on or heads for
+
+    def choose(self, view: View) -> Label | None:
+        m = view.robot_map
+        if m.has_unvisited() or not m.visited_count:
+            return super().choose(view)
+        self.note_edges(view)
+        self.plan, self.goal = [], None
+        if self.walk_of != m.visited_count:
+            visited = [v for v, s in m.states.items() if m.visited(v)]
+            if any(v not in view.edges for v in visited):
+                # some visited vertex's edges have not reached us yet: patrol at random
+                ordered = sorted(view.candidates)
+                return ordered[int(self.rng.integers(len(ordered)))] if ordered else None
+            masks = {v: view.edges[v] for v in visited}
+            part = component(masks, view.here)
+            self.walk = tour(frozenset((v, masks[v]) for v in part))
+            self.walk_of, self.at = m.visited_count, None
+        n = len(self.walk)
+        slot = (view.step + (self.me - 1) % self.team * n // self.team) % n
+        if self.at is None:
+            self.at = self._meeting(view, slot)
+        if view.here == self.walk[self.at]:
+            ahead = (self.at - slot) % n
+            if 0 < ahead <= n // 2:
+                return view.here                          # early: wait for the slot
+            self.at = (self.at + 1) % n
+        return self._towards(view, self.walk[self.at])
+
+    def _meeting(self, view: View, slot: int) -> int:
+        """The first walk position the robot can reach no later than its slot does."""
+        dist, _, _ = paths.search(view.robot_map, view.here, self.blocked, stop_at_first=False)
+        n = len(self.walk)
+        for lag in range(n):
+            j = (slot + lag) % n
+            if dist.get(self.walk[j], n + 1) <= lag:
+                return j
+        return slot
+
+    def _towards(self, view: View, goal: Label) -> Label | None:
+        """A step along a shortest path over the robot's map (the walk's own edge when free:
+        an edge the walk assumed free may turn out blocked, then the robot goes round)."""
+        if goal in view.candidates:
+            return goal
+        dist, parent, _ = paths.search(view.robot_map, view.here, self.blocked,
+                                       stop_at_first=False)
+        if goal in dist and goal != view.here:
+            hop = paths.path_to(parent, view.here, goal)[0]
+            if hop in view.candidates:
+                return hop
+        ordered = sorted(view.candidates)
+        return ordered[int(self.rng.integers(len(ordered)))] if ordered else None
