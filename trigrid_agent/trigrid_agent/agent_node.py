@@ -1,4 +1,9 @@
-"""The robot node: /robot_<id>/agent, a thin shell that moves messages in and out of Robot."""
+"""The robot node: <namespace>/agent, a thin shell that moves messages in and out of Robot.
+
+Its id comes from one place, the `robot_id` parameter; its namespace (/robot_<id> unless
+`--ros-args -r __ns:=/scout_3` or the constructor says otherwise) only places its topics,
+which are relative names (observation, radio/inbox, ...) and remap like any ROS name.
+"""
 
 from __future__ import annotations
 
@@ -29,8 +34,8 @@ IDENTITY = {"robot_id": (0, "this robot's id, 1..n (required)", 0, 200),
 
 class AgentNode(Node):
     def __init__(self, robot_id: int | None = None, *, context: Context | None = None,
-                 **overrides: object) -> None:
-        ns = topics.namespace(robot_id) if robot_id is not None else None
+                 namespace: str | None = None, **overrides: object) -> None:
+        ns = namespace or (topics.namespace(robot_id) if robot_id is not None else None)
         super().__init__("agent", namespace=ns, context=context)
         # the run's time is its step clock (/clock, step k = k s): stamps and logs follow it
         self.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
@@ -50,11 +55,12 @@ class AgentNode(Node):
         self._inbox: dict[int, tm.RadioBatch] = {}
         self._last_step = -1
         q = topics.STEP_QOS
-        self._pub_move = self.create_publisher(tm.MoveCommand, topics.move(rid), q)
-        self._pub_out = self.create_publisher(tm.RadioBatch, topics.outbox(rid), q)
-        self._pub_state = self.create_publisher(tm.RobotState, topics.state(rid), q)
-        self.create_subscription(tm.Observation, topics.observation(rid), self._on_obs, q)
-        self.create_subscription(tm.RadioBatch, topics.inbox(rid), self._on_inbox, q)
+        self._pub_move = self.create_publisher(tm.MoveCommand, topics.MOVE, q)
+        self._pub_out = self.create_publisher(tm.RadioBatch, topics.OUTBOX, q)
+        self._pub_state = self.create_publisher(tm.RobotState, topics.STATE, q)
+        self._sub_obs = self.create_subscription(tm.Observation, topics.OBSERVATION,
+                                                 self._on_obs, q)
+        self.create_subscription(tm.RadioBatch, topics.INBOX, self._on_inbox, q)
         # Announce readiness until the world starts the clock.
         # steady, not sim time: before the world's first /clock, sim time stands still
         self._ready_timer = self.create_timer(0.2, self._announce,
@@ -115,13 +121,19 @@ def main(argv: list[str] | None = None) -> int:
     node = None
     try:
         node = AgentNode()
+        if node.get_namespace() == "/":
+            # started without a namespace: its topics go under /robot_<id>, as the world
+            # expects by default (a namespace given on the command line always wins)
+            rid = node.robot_id
+            node.destroy_node()
+            node = AgentNode(namespace=topics.namespace(rid))
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         started = last_seen = time.monotonic()
         while rclpy.ok() and not node.finished and not stop:
             executor.spin_once(timeout_sec=0.2)
             now = time.monotonic()
-            if node.count_publishers(topics.observation(node.robot_id)) > 0:
+            if node.count_publishers(node._sub_obs.topic_name) > 0:
                 last_seen = now
             elif node.started and now - last_seen > WORLD_GONE_S:
                 node.get_logger().error("the world is gone: stopping")

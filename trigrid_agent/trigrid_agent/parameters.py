@@ -29,8 +29,8 @@ def descriptor(name: str, value: object, description: str, lo: float | None = No
     )
 
     kind = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
-            float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}[
-        type(value)]
+            float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
+            list: ParameterType.PARAMETER_STRING_ARRAY}[type(value)]
     d = ParameterDescriptor(name=name, type=kind, description=description, read_only=True)
     if lo is not None and hi is not None:
         if kind == ParameterType.PARAMETER_INTEGER:

@@ -1,11 +1,14 @@
 """Topic layout and QoS shared by the world and the robots.
 
-Robot i talks only on /robot_i/...: the world publishes its observation and its radio inbox,
-the robot publishes its move, its radio outbox and its state. Nothing carries another robot's
+Robot i talks only in its namespace (/robot_i unless started under another): the world
+publishes its observation and its radio inbox, the robot publishes its move, its radio outbox
+and its state. Nothing carries another robot's
 inbox, so a robot cannot overhear the radio: the world is the only relay (issue 4, isolation).
 """
 
 from __future__ import annotations
+
+import re
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -36,25 +39,50 @@ def odom_frame(robot_id: int) -> str:
     return f"robot_{robot_id}/odom"
 
 
+# A robot's topics, relative: the agent resolves them in its own namespace (/robot_<i> by
+# default, whatever `--ros-args -r __ns:=...` says otherwise), and they remap like any name.
+OBSERVATION = "observation"
+INBOX = "radio/inbox"
+OUTBOX = "radio/outbox"
+MOVE = "move"
+STATE = "state"
+ROBOT_TOPICS = (OBSERVATION, INBOX, OUTBOX, MOVE, STATE)
+_TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
 def namespace(robot_id: int) -> str:
+    """Robot i's default namespace."""
     return f"/robot_{robot_id}"
 
 
-def observation(robot_id: int) -> str:
-    return f"{namespace(robot_id)}/observation"
+def check_namespace(ns: str) -> str:
+    """A fully qualified ROS namespace (/a/b_2), or a ValueError saying what is wrong."""
+    parts = ns.split("/")
+    if not ns.startswith("/") or ns == "/" or not all(_TOKEN.fullmatch(p) for p in parts[1:]):
+        raise ValueError(f"{ns!r} is not a namespace like /robot_3 or /team_a/scout_3: "
+                         "a leading /, then letters, digits and _ (not first), separated by /")
+    return ns
 
 
-def inbox(robot_id: int) -> str:
-    return f"{namespace(robot_id)}/radio/inbox"
+def _full(name: str, robot_id: int, ns: str | None) -> str:
+    return f"{ns or namespace(robot_id)}/{name}"
 
 
-def outbox(robot_id: int) -> str:
-    return f"{namespace(robot_id)}/radio/outbox"
+def observation(robot_id: int, ns: str | None = None) -> str:
+    return _full(OBSERVATION, robot_id, ns)
 
 
-def move(robot_id: int) -> str:
-    return f"{namespace(robot_id)}/move"
+def inbox(robot_id: int, ns: str | None = None) -> str:
+    return _full(INBOX, robot_id, ns)
 
 
-def state(robot_id: int) -> str:
-    return f"{namespace(robot_id)}/state"
+def outbox(robot_id: int, ns: str | None = None) -> str:
+    return _full(OUTBOX, robot_id, ns)
+
+
+def move(robot_id: int, ns: str | None = None) -> str:
+    return _full(MOVE, robot_id, ns)
+
+
+def state(robot_id: int, ns: str | None = None) -> str:
+    return _full(STATE, robot_id, ns)

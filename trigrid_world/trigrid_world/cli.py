@@ -23,6 +23,7 @@ from trigrid_agent.robot import MODES
 
 from . import map_topic
 from .errors import EXIT_USAGE, RunError, UsageError
+from .hosts import Hosting, check_domain, host_env, parse_dds, parse_ids, parse_namespaces
 from .mapfile import MapError, embedded_maps
 from .params import RunParams
 from .progress import ProgressLine
@@ -154,6 +155,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if not 0.1 <= args.map_timeout <= 3600:
         raise UsageError(f"--map-timeout must be between 0.1 and 3600 s, got {args.map_timeout}")
     params = params_from_args(args)
+    hosting = hosting_from_args(args, params.robots)
     if args.out:
         check_out_dir(Path(args.out))      # before the map's size is announced: one line
     with tempfile.TemporaryDirectory(prefix="trigrid-map-") as tmp:
@@ -178,9 +180,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.engine == "direct":
         summary = run_direct(params, out, progress, live, args.live_rate)
     elif args.in_process:
-        summary = run_in_process(params, out, progress, args.step_timeout, live)
+        summary = run_in_process(params, out, progress, args.step_timeout, live,
+                                 hosting.namespaces)
     else:
-        summary = run_processes(params, out, progress, args.step_timeout, live)
+        summary = run_processes(params, out, progress, args.step_timeout, live, hosting)
     progress.close()
     if summary is None:
         return 1
@@ -195,6 +198,67 @@ def cmd_run(args: argparse.Namespace) -> int:
             trajectories_figure(read(summary["bag"]), out / "trajectories.png"))
     _print_summary(summary, out)
     return 0 if summary["complete"] or summary.get("targets_known_step") is not None else 1
+
+
+def hosting_from_args(args: argparse.Namespace, robots: int) -> Hosting:
+    """Namespaces, robots started elsewhere and DDS across hosts, checked against the engine:
+    only separate processes can have robots elsewhere or talk DDS beyond loopback."""
+    domain = check_domain(args.domain)
+    address, peers = parse_dds(args.dds_address, args.dds_peers, domain)
+    elsewhere = parse_ids(args.elsewhere, robots, "--elsewhere") if args.elsewhere else None
+    if args.ready_timeout is not None and not 1 <= args.ready_timeout <= 3600:
+        raise UsageError(f"--ready-timeout must be between 1 and 3600 s, got "
+                         f"{args.ready_timeout}")
+    spread = elsewhere or address or domain is not None or args.ready_timeout is not None
+    if spread and (args.engine == "direct" or args.in_process):
+        raise UsageError("--elsewhere, --domain, --dds-address and --ready-timeout need "
+                         "separate processes (not --engine direct or --in-process)")
+    if args.namespaces and args.engine == "direct":
+        raise UsageError("--namespaces is for ROS nodes (not --engine direct)")
+    return Hosting(parse_namespaces(args.namespaces, robots), elsewhere or frozenset(),
+                   domain, address, peers, args.ready_timeout or 120.0)
+
+
+def cmd_agent(args: argparse.Namespace) -> int:
+    """Robots of a run whose world runs elsewhere (another host, or a run with --elsewhere):
+    the agent processes in the foreground until the run ends."""
+    import signal
+    import subprocess
+
+    from .launcher import agent_command, ros_env
+
+    if args.id is None and args.ids is None:
+        raise UsageError("say which robots: --id N or --ids 2-4")
+    pf = Path(args.params_file)
+    if not pf.is_file():
+        raise UsageError(f"--params-file {pf} is not a file: copy the run's params.yaml "
+                         "(in its output directory) to this host")
+    try:
+        doc = yaml.safe_load(pf.read_text())
+        robots = int(doc["/world"]["ros__parameters"]["robots"])
+    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError):
+        raise UsageError(f"{pf} is not a run's params.yaml (no /world robots)") from None
+    ids = sorted(parse_ids(str(args.id), robots, "--id") if args.id is not None
+                 else parse_ids(args.ids, robots, "--ids"))
+    if args.namespace and len(ids) != 1:
+        raise UsageError("--namespace names one robot's namespace: use it with --id")
+    if args.namespace:
+        parse_namespaces(args.namespace, 1)
+    domain = check_domain(args.domain)
+    if domain is None:
+        raise UsageError("--domain N is required: the ROS_DOMAIN_ID the run printed")
+    address, peers = parse_dds(args.dds_address, args.dds_peers, domain)
+    with tempfile.TemporaryDirectory(prefix="trigrid-agent-") as tmp:
+        env = host_env(domain, address, peers, Path(tmp)) if address else ros_env(domain)
+        procs = [subprocess.Popen(agent_command(pf.resolve(), i, args.namespace), env=env)
+                 for i in ids]
+        try:
+            codes = [p.wait() for p in procs]
+        except KeyboardInterrupt:
+            for p in procs:
+                p.send_signal(signal.SIGINT)
+            codes = [p.wait() for p in procs]
+    return max(codes, default=0)
 
 
 def _print_summary(s: dict, out: Path) -> None:
@@ -290,7 +354,32 @@ def build_parser() -> argparse.ArgumentParser:
                      help="direct engine with --live: steps per second (10)")
     run.add_argument("--no-plot", action="store_true",
                      help="do not draw trajectories.png beside the bag")
+    run.add_argument("--namespaces", help="the robots' namespaces in id order, comma-separated "
+                     "(default /robot_1,/robot_2,...)")
+    run.add_argument("--elsewhere", help="robots not to start here (3, 2-4, all): they are "
+                     "started by hand or on other hosts with `trigrid agent`, as printed")
+    run.add_argument("--domain", type=int, help="the run's ROS_DOMAIN_ID, to share with "
+                     "robots elsewhere (default: a private one on this host)")
+    run.add_argument("--dds-address", help="DDS over this host's IPv4 address instead of "
+                     "loopback, for robots on other hosts (needs --domain)")
+    run.add_argument("--dds-peers", help="the other hosts' addresses, comma-separated "
+                     "(ROS_STATIC_PEERS: discovery needs no multicast)")
+    run.add_argument("--ready-timeout", type=float,
+                     help="seconds the world waits for every robot to come up (120)")
     run.set_defaults(func=cmd_run)
+
+    ag = sub.add_parser("agent", help="start robots of a run whose world runs elsewhere",
+                        description="Start robot processes that join a run started with "
+                        "`trigrid run --elsewhere ...` (on this host or another).")
+    ag.add_argument("--id", type=int, help="the robot's id")
+    ag.add_argument("--ids", help="several robots: 2-4 or 1,3")
+    ag.add_argument("--params-file", required=True, help="the run's params.yaml")
+    ag.add_argument("--namespace", help="the robot's namespace (default /robot_<id>); the "
+                    "run must name it in --namespaces")
+    ag.add_argument("--domain", type=int, help="the run's ROS_DOMAIN_ID (required)")
+    ag.add_argument("--dds-address", help="this host's address for DDS")
+    ag.add_argument("--dds-peers", help="the other hosts' addresses, comma-separated")
+    ag.set_defaults(func=cmd_agent)
 
     ins = sub.add_parser("inspect", help="summarize recorded runs from their bags",
                          description="Read runs' bags (directories or .mcap files) and report "

@@ -69,10 +69,14 @@ def agent_parameters(params: RunParams) -> dict[str, object]:
 
 
 def write_parameter_file(path: Path, params: RunParams, out_dir: Path,
-                         step_timeout: float, live_port: int = 0) -> None:
-    """A standard ROS 2 parameter file for the world and every /robot_<i>/agent."""
+                         step_timeout: float, live_port: int = 0,
+                         namespaces: tuple[str, ...] = (), ready_timeout: float = 120.0
+                         ) -> None:
+    """A standard ROS 2 parameter file for the world and every robot's agent node (under
+    whatever namespace it runs)."""
     world = asdict(params) | {"out_dir": str(out_dir), "step_timeout": step_timeout,
-                              "live_port": live_port}
+                              "live_port": live_port, "ready_timeout": ready_timeout,
+                              "robot_namespaces": list(namespaces) or [""]}
     doc = {
         "/world": {"ros__parameters": world},
         "/**/agent": {"ros__parameters": agent_parameters(params)},
@@ -85,9 +89,12 @@ def world_command(param_file: Path) -> list[str]:
             "--ros-args", "--params-file", str(param_file)]
 
 
-def agent_command(param_file: Path, robot_id: int) -> list[str]:
+def agent_command(param_file: Path, robot_id: int, namespace: str | None = None) -> list[str]:
+    """One robot's process: its id is the robot_id parameter; the namespace only places its
+    topics (/robot_<id> unless another is given)."""
+    ns = namespace or f"/robot_{robot_id}"
     return [sys.executable, "-m", "trigrid_agent.agent_node",
-            "--ros-args", "-r", f"__ns:=/robot_{robot_id}", "-p", f"robot_id:={robot_id}",
+            "--ros-args", "-r", f"__ns:={ns}", "-p", f"robot_id:={robot_id}",
             "--params-file", str(param_file)]
 
 

@@ -30,8 +30,11 @@ def type_name(mtype: type) -> str:
     return f"{mtype.__module__.split('.')[0]}/msg/{mtype.__name__}"
 
 
-def run_topics(robot_ids: list[int]) -> list[tuple[str, type, object]]:
-    """(topic, type, QoS) of every topic of a run, world topics first."""
+def run_topics(robot_ids: list[int], namespaces: dict[int, str] | None = None
+               ) -> list[tuple[str, type, object]]:
+    """(topic, type, QoS) of every topic of a run, world topics first; each robot's in its
+    namespace (/robot_<i> unless `namespaces` says otherwise)."""
+    ns = namespaces or {}
     q, latched = topics.STEP_QOS, topics.LATCHED_QOS
     out: list[tuple[str, type, object]] = [
         (topics.CLOCK, Clock, q),
@@ -42,19 +45,20 @@ def run_topics(robot_ids: list[int]) -> list[tuple[str, type, object]]:
     out += [(scene.SCENE_MAP, MarkerArray, latched), (scene.SCENE, MarkerArray, q)]
     for i in robot_ids:
         out += [
-            (topics.observation(i), tm.Observation, q),
-            (topics.inbox(i), tm.RadioBatch, q),
-            (topics.move(i), tm.MoveCommand, q),
-            (topics.outbox(i), tm.RadioBatch, q),
-            (topics.state(i), tm.RobotState, q),
+            (topics.observation(i, ns.get(i)), tm.Observation, q),
+            (topics.inbox(i, ns.get(i)), tm.RadioBatch, q),
+            (topics.move(i, ns.get(i)), tm.MoveCommand, q),
+            (topics.outbox(i, ns.get(i)), tm.RadioBatch, q),
+            (topics.state(i, ns.get(i)), tm.RobotState, q),
             (scene.pose_topic(i), PoseStamped, q),
         ]
     return out
 
 
-def live_view(port: int, robot_ids: list[int]) -> LiveView:
+def live_view(port: int, robot_ids: list[int], namespaces: dict[int, str] | None = None
+              ) -> LiveView:
     """The live view of a run with these robots, on 127.0.0.1:port."""
-    return LiveView(port, [(n, type_name(t)) for n, t, _ in run_topics(robot_ids)])
+    return LiveView(port, [(n, type_name(t)) for n, t, _ in run_topics(robot_ids, namespaces)])
 
 
 def opening_messages(world: World, params: RunParams) -> list[tuple[str, object]]:

@@ -6,13 +6,17 @@ from __future__ import annotations
 import json
 import os
 import signal
+import sys
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from trigrid_agent.signals import StopSignal
 
 from .errors import EXIT_USAGE, RunError, UsageError
+from .hosts import Hosting, host_env
 from .params import RunParams
 from .progress import ProgressLine
 
@@ -58,7 +62,8 @@ def run_direct(params: RunParams, out: Path, progress: ProgressLine, live_port: 
 
 
 def run_in_process(params: RunParams, out: Path, progress: ProgressLine,
-                   step_timeout: float, live_port: int = 0) -> dict | None:
+                   step_timeout: float, live_port: int = 0,
+                   namespaces: tuple[str, ...] = ()) -> dict | None:
     from .launcher import agent_parameters, private_domain, ros_env
 
     with private_domain() as domain:
@@ -80,11 +85,13 @@ def run_in_process(params: RunParams, out: Path, progress: ProgressLine,
         stop = StopSignal()
         nodes = []
         try:
-            world = WorldNode(params, out, context=ctx, progress=on_step, live_port=live_port)
+            world = WorldNode(params, out, context=ctx, progress=on_step, live_port=live_port,
+                              namespaces=list(namespaces))
             world.step_timeout = step_timeout
             nodes.append(world)
             apar = agent_parameters(params)
-            nodes += [AgentNode(i, context=ctx, **apar) for i in world.world.robot_ids]
+            nodes += [AgentNode(i, context=ctx, namespace=world.ns[i], **apar)
+                      for i in world.world.robot_ids]
             executor = SingleThreadedExecutor(context=ctx)
             for n in nodes:
                 executor.add_node(n)
@@ -107,13 +114,15 @@ def run_in_process(params: RunParams, out: Path, progress: ProgressLine,
 
 
 def run_processes(params: RunParams, out: Path, progress: ProgressLine,
-                  step_timeout: float, live_port: int = 0) -> dict | None:
+                  step_timeout: float, live_port: int = 0,
+                  hosting: Hosting | None = None) -> dict | None:
+    """The world and a process per robot (but those `hosting` says start elsewhere: the
+    world waits for them, and is told their namespaces)."""
     import subprocess
 
     from .launcher import (
         ProcessGroup,
         agent_command,
-        private_domain,
         ros_env,
         world_command,
         write_parameter_file,
@@ -123,16 +132,22 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
     made_out = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
     param_file = out / "params.yaml"
-    write_parameter_file(param_file, params, out, step_timeout, live_port)
+    hosting = hosting or Hosting()
+    write_parameter_file(param_file, params, out, step_timeout, live_port, hosting.namespaces,
+                         hosting.ready_timeout)
     group = ProcessGroup()
     stop = StopSignal()
     try:
-        with private_domain() as domain:
-            env = ros_env(domain)
+        with domain_for(hosting) as domain:
+            env = (host_env(domain, hosting.address, hosting.peers, out) if hosting.address
+                   else ros_env(domain))
             logs = out / "logs"
             for i in range(1, params.robots + 1):
-                group.start(f"robot_{i}", agent_command(param_file, i), env,
-                            logs / f"robot_{i}.log")
+                if i not in hosting.elsewhere:
+                    group.start(f"robot_{i}", agent_command(param_file, i, hosting.namespace(i)),
+                                env, logs / f"robot_{i}.log")
+            if hosting.elsewhere:
+                tell_elsewhere(hosting, param_file, domain)
             world = group.start("world", world_command(param_file), env, logs / "world.log",
                                 stdout=subprocess.PIPE)
 
@@ -204,6 +219,32 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
         raise RunError(f"the world exited with code {code} and no summary: "
                          f"{tail[-1] if tail else 'no output'} (logs in {out / 'logs'})")
     return json.loads(summary_path.read_text())
+
+
+@contextmanager
+def domain_for(hosting: Hosting) -> Iterator[int]:
+    """The run's ROS_DOMAIN_ID: the one the hosts agreed on, else a private one here."""
+    from .launcher import private_domain
+
+    if hosting.domain is not None:
+        yield hosting.domain
+        return
+    with private_domain() as domain:
+        yield domain
+
+
+def tell_elsewhere(hosting: Hosting, param_file: Path, domain: int) -> None:
+    """How to start the robots this command does not: one `trigrid agent` line each."""
+    dds = ""
+    if hosting.address:
+        dds = (f" --dds-address <that host's address> --dds-peers "
+               f"{','.join((hosting.address, *hosting.peers))}")
+    print(f"waiting up to {hosting.ready_timeout:.0f} s for robots "
+          f"{sorted(hosting.elsewhere)}; start each with (copy {param_file} there):",
+          file=sys.stderr, flush=True)
+    for i in sorted(hosting.elsewhere):
+        print(f"  trigrid agent --id {i} --namespace {hosting.namespace(i)} --params-file "
+              f"{param_file} --domain {domain}{dds}", file=sys.stderr, flush=True)
 
 
 def _discard(out: Path, made: bool) -> None:

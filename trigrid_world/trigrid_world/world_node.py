@@ -50,10 +50,29 @@ from .world import World
 Progress = Callable[[World], None]
 
 
+def robot_namespaces(robot_ids: list[int], given: list[str] | None) -> dict[int, str]:
+    """Each robot's namespace: the given ones in id order, else /robot_<i>; MapError (bad
+    input, exit 2) when there are not one per robot, or one is not a namespace or repeats."""
+    names = [n for n in (given or []) if n]
+    if not names:
+        return {i: topics.namespace(i) for i in robot_ids}
+    if len(names) != len(robot_ids):
+        raise MapError(f"robot_namespaces names {len(names)} namespaces for "
+                       f"{len(robot_ids)} robots: give one per robot, in id order")
+    try:
+        out = {i: topics.check_namespace(n.rstrip("/") or n) for i, n in zip(robot_ids, names,
+                                                                            strict=True)}
+    except ValueError as exc:
+        raise MapError(f"robot_namespaces: {exc}") from None
+    if len(set(out.values())) != len(out):
+        raise MapError("robot_namespaces repeats a namespace: each robot needs its own")
+    return out
+
+
 class WorldNode(Node):
     def __init__(self, params: RunParams | None = None, out_dir: str | Path | None = None, *,
                  context: Context | None = None, progress: Progress | None = None,
-                 live_port: int = 0) -> None:
+                 live_port: int = 0, namespaces: list[str] | None = None) -> None:
         super().__init__("world", context=context)
         # the run's time is the step clock it publishes on /clock (step k = k s)
         self.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
@@ -68,6 +87,9 @@ class WorldNode(Node):
             ("ready_timeout", 120.0, "seconds to wait for every robot to come up", 1.0, 3600.0),
             ("live_port", live_port, "> 0: serve the scene to Foxglove on this port",
              0, 65535),
+            ("robot_namespaces", list(namespaces or []) or [""],
+             "each robot's namespace in id order, e.g. [/robot_1, /scout_2]; [''] or []: "
+             "/robot_<i>", None, None),
         ):
             declare(self, name, value, text, lo, hi)
         self.params = RunParams.from_mapping(values)
@@ -79,6 +101,8 @@ class WorldNode(Node):
         wmap = self.params.world_map()
         self.params = self.params.resolved(wmap)
         self.world = World(wmap, self.params.world_config())
+        self.ns = robot_namespaces(self.world.robot_ids,
+                                   self.get_parameter("robot_namespaces").value)
         self.finished = False
         self.error: str | None = None
         self.refused = False  # the run was refused as bad input: nothing of it is kept
@@ -98,10 +122,10 @@ class WorldNode(Node):
         self._wrong_policy: set[int] = set()
 
         incoming = {}
-        for i in self.world.robot_ids:
-            incoming |= {topics.move(i): (i, "move"), topics.outbox(i): (i, "outbox"),
-                         topics.state(i): (i, "state")}
-        for name, mtype, qos in run_topics(self.world.robot_ids):
+        for i, ns in self.ns.items():
+            incoming |= {topics.move(i, ns): (i, "move"), topics.outbox(i, ns): (i, "outbox"),
+                         topics.state(i, ns): (i, "state")}
+        for name, mtype, qos in run_topics(self.world.robot_ids, self.ns):
             self.bag.add_topic(name, type_name(mtype), qos)
             if name in incoming:
                 i, kind = incoming[name]
@@ -110,7 +134,7 @@ class WorldNode(Node):
             else:
                 self._pubs[name] = self.create_publisher(mtype, name, qos)
         port = int(self.get_parameter("live_port").value)
-        self.live = live_view(port, self.world.robot_ids) if port > 0 else None
+        self.live = live_view(port, self.world.robot_ids, self.ns) if port > 0 else None
         for name, msg in opening_messages(self.world, self.params):
             self._send(name, msg)
         self._visits = scene.VisitTracker()
@@ -190,7 +214,7 @@ class WorldNode(Node):
         if self._ready != set(self.world.robot_ids):
             return False
         for i in self.world.robot_ids:
-            for name in (topics.observation(i), topics.inbox(i)):
+            for name in (topics.observation(i, self.ns[i]), topics.inbox(i, self.ns[i])):
                 if self._pubs[name].get_subscription_count() < 1:  # type: ignore[attr-defined]
                     return False
         return True
@@ -199,15 +223,18 @@ class WorldNode(Node):
         self._replies = {}
         self._send(topics.CLOCK, clock_msg(self.world.k))
         for i in sorted(self._rejoining):
-            if self._pubs[topics.observation(i)].get_subscription_count() >= 1:  # type: ignore[attr-defined]
+            obs = self._pubs[topics.observation(i, self.ns[i])]
+            if obs.get_subscription_count() >= 1:  # type: ignore[attr-defined]
                 self.get_logger().info(f"robot {i} is back: rejoins at step {self.world.k}")
                 self.world.rejoin(i)
                 self._rejoining.discard(i)
         self._step_started = time.monotonic()
         for i in sorted(self.world.live):
             obs = convert.observation_to_msg(self.world.observation(i))
-            self._send(topics.inbox(i), convert.batch_to_msg(self.world.k, i, self.world.inbox(i)))
-            self._send(topics.observation(i), obs)
+            ns = self.ns[i]
+            self._send(topics.inbox(i, ns),
+                       convert.batch_to_msg(self.world.k, i, self.world.inbox(i)))
+            self._send(topics.observation(i, ns), obs)
 
     def _maybe_advance(self) -> None:
         if any(len(self._replies.get(i, {})) < 3 for i in self.world.live):
@@ -255,7 +282,7 @@ class WorldNode(Node):
         else:
             self._send(topics.SUMMARY, summary_msg(summary))
             for i in self.world.robot_ids:
-                self._send(topics.observation(i), tm.Observation(
+                self._send(topics.observation(i, self.ns[i]), tm.Observation(
                     header=convert.step_header(self.world.k, topics.odom_frame(i)),
                     step=self.world.k, robot_id=i, finished=True))
         self.bag.close()

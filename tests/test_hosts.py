@@ -1,0 +1,167 @@
+"""Several hosts (issue 11, part 7): the world in one network namespace, robots in two others,
+each on its own subnet of 198.18.0.0/15 behind a router in a fourth, addresses that exist
+only there. Multicast is not routed, so DDS finds its peers through ROS_STATIC_PEERS; it
+talks UDP (no shared memory), and the search gives what it gives on one host. Every
+namespace is removed again, also when the test fails; without the rights to make namespaces
+the test is skipped.
+
+Also here: a robot started by hand, under a namespace of its own, joins a one-host run.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+
+from conftest import TRIGRID
+from trigrid_world import engine
+from trigrid_world.bagfile import read
+from trigrid_world.launcher import ros_env
+from trigrid_world.params import RunParams
+
+ADDRESSES = {"world": "198.18.1.1", "a": "198.18.2.1", "b": "198.18.3.1"}
+
+
+def ip(*args: str, ns: str | None = None, check: bool = True) -> subprocess.CompletedProcess:
+    cmd = (["ip", "netns", "exec", ns, "ip"] if ns else ["ip"]) + list(args)
+    return subprocess.run(cmd, capture_output=True, text=True, check=check, timeout=30)
+
+
+def netns_names() -> set[str]:
+    out = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True)
+    return {line.split()[0] for line in out.stdout.splitlines() if line.strip()}
+
+
+def can_make_namespaces() -> str:
+    """'' when this machine lets us make network namespaces, else why not."""
+    if os.geteuid() != 0:
+        return "network namespaces need root"
+    probe = f"tgprobe{os.getpid()}"
+    r = subprocess.run(["ip", "netns", "add", probe], capture_output=True, text=True)
+    if r.returncode != 0:
+        return f"ip netns add is not allowed here: {r.stderr.strip()}"
+    subprocess.run(["ip", "netns", "del", probe], capture_output=True)
+    return ""
+
+
+@pytest.fixture
+def hosts():
+    """Namespaces world, a, b, each on its own link to a router namespace r that forwards
+    unicast between them; multicast is not routed, so nothing multicast reaches a peer."""
+    why = can_make_namespaces()
+    if why:
+        pytest.skip(why)
+    tag = f"tg{os.getpid() % 100000}"
+    names = {h: f"{tag}{h}" for h in (*ADDRESSES, "r")}
+    try:
+        for n in names.values():
+            subprocess.run(["ip", "netns", "add", n], check=True, capture_output=True)
+            ip("link", "set", "lo", "up", ns=n)
+            for key in ("net.ipv6.conf.all.disable_ipv6=1", "net.ipv6.conf.default.disable_ipv6=1"):
+                subprocess.run(["ip", "netns", "exec", n, "sysctl", "-qw", key],
+                               capture_output=True)
+        subprocess.run(["ip", "netns", "exec", names["r"], "sysctl", "-qw",
+                        "net.ipv4.ip_forward=1"], check=True, capture_output=True)
+        for h, addr in ADDRESSES.items():
+            gateway = addr.rsplit(".", 1)[0] + ".254"
+            # made inside the host's namespace, its peer end inside the router's: never in ours
+            ip("link", "add", "eth0", "type", "veth", "peer", "name", f"to_{h}", "netns",
+               names["r"], ns=names[h])
+            ip("addr", "add", f"{gateway}/24", "dev", f"to_{h}", ns=names["r"])
+            ip("link", "set", f"to_{h}", "up", ns=names["r"])
+            ip("addr", "add", f"{addr}/24", "dev", "eth0", ns=names[h])
+            ip("link", "set", "eth0", "up", ns=names[h])
+            ip("route", "add", "198.18.0.0/15", "via", gateway, ns=names[h])
+        yield names
+    finally:
+        for n in names.values():
+            for pid in subprocess.run(["ip", "netns", "pids", n], capture_output=True,
+                                      text=True).stdout.split():
+                subprocess.run(["kill", "-9", pid], capture_output=True)
+            subprocess.run(["ip", "netns", "del", n], capture_output=True)
+        assert not set(names.values()) & netns_names(), "a namespace was left behind"
+
+
+def link_stats(ns: str) -> dict:
+    r = ip("-s", "-j", "link", "show", "dev", "eth0", ns=ns)
+    return json.loads(r.stdout)[0]["stats64"]
+
+
+def test_robots_on_two_other_hosts_search_as_on_one(hosts, tmp_path):
+    out = tmp_path / "run"
+    w, a, b = (ADDRESSES[h] for h in ("world", "a", "b"))
+    exe = [str(TRIGRID)]
+    world = subprocess.Popen(
+        ["ip", "netns", "exec", hosts["world"], *exe, "run", "--map", "corridors", "--robots",
+         "4", "--seed", "3", "--elsewhere", "all", "--domain", "7", "--dds-address", w,
+         "--dds-peers", f"{a},{b}", "--out", str(out), "--quiet", "--no-plot",
+         "--ready-timeout", "150"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    agents = []
+    try:
+        pf = out / "params.yaml"
+        deadline = time.monotonic() + 60
+        while not pf.exists() and time.monotonic() < deadline and world.poll() is None:
+            time.sleep(0.2)
+        assert pf.exists(), world.communicate(timeout=10)
+        for h, ids, peers in (("a", "1-2", f"{w},{b}"), ("b", "3-4", f"{w},{a}")):
+            agents.append(subprocess.Popen(
+                ["ip", "netns", "exec", hosts[h], *exe, "agent", "--ids", ids, "--params-file",
+                 str(pf), "--domain", "7", "--dds-address", ADDRESSES[h], "--dds-peers", peers],
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+        stdout, stderr = world.communicate(timeout=400)
+        assert world.returncode == 0, stderr
+        for p in agents:
+            p.wait(timeout=60)
+            assert p.returncode == 0, p.stderr.read() if p.stderr else ""
+    finally:
+        for p in [world, *agents]:
+            if p.poll() is None:
+                p.kill()
+    s = json.loads((out / "summary.json").read_text())
+    direct = engine.run(RunParams(map="corridors", robots=4, seed=3)).summary()
+    for key in ("search_steps", "consensus_steps", "path_lengths", "steps", "complete"):
+        assert s[key] == direct[key], key
+    # the run went over the namespaces' links (UDP, not shared memory), and discovery by
+    # the static peers: not one multicast packet reached any host ...
+    for h in ("world", "a", "b"):
+        stats = link_stats(hosts[h])
+        assert stats["rx"]["packets"] > 1000 and stats["tx"]["packets"] > 1000, h
+        assert stats["rx"]["multicast"] == 0, h
+    # ... and those addresses exist nowhere but in them
+    assert "198.18." not in ip("-o", "addr").stdout
+
+
+def test_a_robot_started_by_hand_under_its_own_namespace_joins(tmp_path):
+    out = tmp_path / "run"
+    run = subprocess.Popen(
+        [str(TRIGRID), "run", "--map", "corridors", "--robots", "3", "--seed", "4",
+         "--elsewhere", "3", "--namespaces", "/robot_1,/robot_2,/team_b/scout_3",
+         "--domain", "93", "--out", str(out), "--quiet", "--no-plot"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        pf = out / "params.yaml"
+        deadline = time.monotonic() + 60
+        while not pf.exists() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        # the plain ROS way: the node's own module, a namespace remap, the id as a parameter
+        robot = subprocess.run(
+            [sys.executable, "-m", "trigrid_agent.agent_node", "--ros-args", "-r",
+             "__ns:=/team_b/scout_3", "-p", "robot_id:=3", "--params-file", str(pf)],
+            env=ros_env(93), capture_output=True, text=True, timeout=300)
+        assert robot.returncode == 0, robot.stderr
+        _, stderr = run.communicate(timeout=120)
+        assert run.returncode == 0, stderr
+        assert "trigrid agent --id 3 --namespace /team_b/scout_3" in stderr
+    finally:
+        if run.poll() is None:
+            run.kill()
+    s = json.loads((out / "summary.json").read_text())
+    direct = engine.run(RunParams(map="corridors", robots=3, seed=4)).summary()
+    assert s["path_lengths"] == direct["path_lengths"]
+    assert s["search_steps"] == direct["search_steps"]
+    assert read(out / "bag").counts.get("/team_b/scout_3/observation", 0) > 10

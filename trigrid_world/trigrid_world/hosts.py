@@ -1,0 +1,148 @@
+"""Where a run's robots live: their namespaces, which of them this command starts, and the DDS
+set-up that lets robots on other computers join.
+
+On one host every process keeps DDS on loopback (launcher.ros_env). With `--dds-address`,
+DDS uses that interface only (UDPv4 bound to the address, no shared memory: the processes
+talk over the network even when some share a machine), finds its peers through
+ROS_STATIC_PEERS (multicast is not needed) with a discovery range that reaches the subnet,
+and every process of the run uses the same ROS_DOMAIN_ID (`--domain`), which the other hosts
+are given.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from trigrid_agent import topics
+
+from .errors import UsageError
+
+PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<!-- trigrid across hosts: UDPv4 on {address} only, no shared memory, unicast discovery. -->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>trigrid_udp_host</transport_id>
+        <type>UDPv4</type>
+        <interfaceWhiteList>
+          <address>{address}</address>
+        </interfaceWhiteList>
+        <maxInitialPeersRange>100</maxInitialPeersRange>
+      </transport_descriptor>
+    </transport_descriptors>
+    <participant profile_name="trigrid_host" is_default_profile="true">
+      <rtps>
+        <userTransports>
+          <transport_id>trigrid_udp_host</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+  </profiles>
+</dds>
+"""
+
+
+@dataclass(frozen=True)
+class Hosting:
+    namespaces: tuple[str, ...] = ()     # per robot in id order; () is /robot_<i>
+    elsewhere: frozenset[int] = frozenset()  # robots this command does not start
+    domain: int | None = None            # None: a private one on this machine
+    address: str | None = None           # this host's DDS address; None: loopback only
+    peers: tuple[str, ...] = ()          # the other hosts' addresses
+    ready_timeout: float = 120.0
+
+    @property
+    def across_hosts(self) -> bool:
+        return self.address is not None
+
+    def namespace(self, robot_id: int) -> str:
+        return self.namespaces[robot_id - 1] if self.namespaces else topics.namespace(robot_id)
+
+
+def parse_ids(text: str, robots: int, what: str) -> frozenset[int]:
+    """'3', '2-4', '1,3-5' or 'all' as robot ids within 1..robots."""
+    if text.strip() == "all":
+        return frozenset(range(1, robots + 1))
+    out: set[int] = set()
+    try:
+        for part in text.split(","):
+            lo, _, hi = part.strip().partition("-")
+            a, b = int(lo), int(hi or lo)
+            if a > b:
+                raise ValueError
+            out.update(range(a, b + 1))
+    except ValueError:
+        raise UsageError(f"{what} must be robot ids like 3, 2-4 or 1,3-5 (or all), got "
+                         f"{text!r}") from None
+    bad = sorted(i for i in out if not 1 <= i <= robots)
+    if bad:
+        raise UsageError(f"{what} names robots {bad}, but the run's ids are 1..{robots}")
+    return frozenset(out)
+
+
+def parse_namespaces(text: str | None, robots: int) -> tuple[str, ...]:
+    if not text:
+        return ()
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    if len(names) != robots:
+        raise UsageError(f"--namespaces names {len(names)} namespaces for {robots} robots: "
+                         "give one per robot, in id order")
+    try:
+        for n in names:
+            topics.check_namespace(n)
+    except ValueError as exc:
+        raise UsageError(f"--namespaces: {exc}") from None
+    if len(set(names)) != len(names):
+        raise UsageError("--namespaces repeats a namespace: each robot needs its own")
+    return names
+
+
+def parse_dds(address: str | None, peers: str | None, domain: int | None
+              ) -> tuple[str | None, tuple[str, ...]]:
+    """(address, peers), checked: IPv4 addresses, and a domain id to share with the peers."""
+    if address is None:
+        if peers:
+            raise UsageError("--dds-peers needs --dds-address (this host's address on the "
+                             "network the peers are on)")
+        return None, ()
+    if domain is None:
+        raise UsageError("--dds-address needs --domain N (0-101): every host of the run must "
+                         "use the same ROS_DOMAIN_ID")
+    got = [address] + [p.strip() for p in (peers or "").split(",") if p.strip()]
+    for a in got:
+        try:
+            ipaddress.IPv4Address(a)
+        except ValueError:
+            raise UsageError(f"{a!r} is not an IPv4 address (--dds-address, --dds-peers)"
+                             ) from None
+    return address, tuple(got[1:])
+
+
+def check_domain(domain: int | None) -> int | None:
+    if domain is not None and not 0 <= domain <= 101:
+        raise UsageError(f"--domain must be a ROS domain id 0-101, got {domain}")
+    return domain
+
+
+def host_env(domain: int, address: str, peers: tuple[str, ...], profile_dir: Path
+             ) -> dict[str, str]:
+    """The environment of a process that talks DDS on `address` with `peers` (and the other
+    processes on this host, which use the same address)."""
+    profile_dir.mkdir(parents=True, exist_ok=True)
+    profile = profile_dir / f"fastdds_{address}.xml"
+    profile.write_text(PROFILE.format(address=address))
+    env = dict(os.environ)
+    env.update(
+        ROS_DOMAIN_ID=str(domain),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET",
+        ROS_STATIC_PEERS=";".join(dict.fromkeys((address, *peers))),
+        RMW_IMPLEMENTATION="rmw_fastrtps_cpp",
+        FASTRTPS_DEFAULT_PROFILES_FILE=str(profile),
+        PYTHONUNBUFFERED="1",
+    )
+    return env
