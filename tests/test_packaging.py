@@ -38,3 +38,19 @@ def test_package_xml_declares_exactly_what_the_package_imports(package):
     wanted = {ROSDEP.get(n, n) for n in imports(package)}
     assert declared == wanted, (f"missing {sorted(wanted - declared)}, "
                                 f"not imported {sorted(declared - wanted)}")
+
+
+def test_one_version_for_every_package_and_the_cli_reports_it():
+    import re
+    import subprocess
+
+    from conftest import TRIGRID
+
+    versions = {p: re.search(r"<version>([^<]+)</version>",
+                             (ROOT / p / "package.xml").read_text()).group(1)
+                for p in ("trigrid_msgs", "trigrid_agent", "trigrid_world")}
+    assert len(set(versions.values())) == 1, versions
+    for p in ("trigrid_agent", "trigrid_world"):
+        assert 'version="' not in (ROOT / p / "setup.py").read_text(), "setup.py repeats it"
+    out = subprocess.run([str(TRIGRID), "--version"], capture_output=True, text=True, timeout=60)
+    assert out.stdout.strip() == f"trigrid {versions['trigrid_world']}"

@@ -1,10 +1,15 @@
+import re
+from pathlib import Path
+
 from setuptools import find_packages, setup
 
 package_name = "trigrid_agent"
 
 setup(
     name=package_name,
-    version="0.1.0",
+    # the version lives in package.xml, where ROS tools read it; all three packages share it
+    version=re.search(r"<version>([^<]+)</version>",
+                      (Path(__file__).parent / "package.xml").read_text()).group(1),
     packages=find_packages(exclude=["test"]),
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),

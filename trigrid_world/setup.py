@@ -1,10 +1,15 @@
+import re
+from pathlib import Path
+
 from setuptools import find_packages, setup
 
 package_name = "trigrid_world"
 
 setup(
     name=package_name,
-    version="0.1.0",
+    # the version lives in package.xml, where ROS tools read it; all three packages share it
+    version=re.search(r"<version>([^<]+)</version>",
+                      (Path(__file__).parent / "package.xml").read_text()).group(1),
     packages=find_packages(exclude=["test"]),
     package_data={'trigrid_world.maps': ['*.yaml', '*.pgm']},
     data_files=[

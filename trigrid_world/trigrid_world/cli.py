@@ -294,11 +294,23 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"trigrid: {message} (see {self.prog} --help)\n")
 
 
+def version() -> str:
+    """The installed trigrid_world's version (its package.xml's, through setup.py)."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    try:
+        return installed("trigrid_world")
+    except PackageNotFoundError:
+        return "unknown (not installed: run scripts/setup)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="trigrid",
         description="Decentralized multi-robot search of an unknown area on a triangular grid.",
     )
+    parser.add_argument("--version", action="version", version=f"trigrid {version()}")
     sub = parser.add_subparsers(dest="verb", required=True, parser_class=_Parser)
     run = sub.add_parser("run", help="run one search and record it",
                          description="Run one search: stage 1 (grid consensus) then stage 2 "

@@ -1,0 +1,85 @@
+"""Start-up at scale: does a run with many robot processes come up every time, and how long
+until its first step?
+
+    . scripts/env.sh && python bench/startup.py [--robots 50] [--runs 20] [--map office]
+        [--max-steps 20] [--out runs/startup]
+
+Each run is `trigrid run` with one process per robot, ended after --max-steps steps (the
+search itself is not what is measured). Per run it reads the world's log: the seconds until
+every robot had announced itself and the clock started, or which robots never came up and
+what their logs said. Prints one line per run and a summary (successes, median and worst
+time to the first step), and writes startup.csv in --out.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import re
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+READY = re.compile(r"(\d+) robots ready after ([0-9.]+) s")
+MISSING = re.compile(r"robots \[([0-9, ]+)\] did not come up")
+
+
+def one(robots: int, map_name: str, seed: int, max_steps: int, out: Path) -> dict:
+    t0 = time.monotonic()
+    r = subprocess.run([str(ROOT / "scripts" / "trigrid"), "run", "--map", map_name,
+                        "--robots", str(robots), "--seed", str(seed), "--max-steps",
+                        str(max_steps), "--out", str(out), "--quiet", "--no-plot"],
+                       capture_output=True, text=True, timeout=900)
+    wall = time.monotonic() - t0
+    log = (out / "logs" / "world.log")
+    text = log.read_text(errors="replace") if log.exists() else ""
+    ready = READY.search(text)
+    missing = MISSING.search(text)
+    lost = sorted(int(x) for x in missing.group(1).split(",")) if missing else []
+    empty = [i for i in lost if not (out / "logs" / f"robot_{i}.log").read_text().strip()]
+    return {"seed": seed, "robots": robots, "ok": ready is not None and r.returncode in (0, 1),
+            "ready_s": float(ready.group(2)) if ready else None, "wall_s": round(wall, 1),
+            "exit": r.returncode, "missing": " ".join(map(str, lost)),
+            "missing_with_empty_log": " ".join(map(str, empty)),
+            "error": (r.stderr.strip().splitlines() or [""])[-1][:200] if not ready else ""}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--robots", type=int, default=50)
+    ap.add_argument("--runs", type=int, default=20)
+    ap.add_argument("--map", default="office")
+    ap.add_argument("--max-steps", type=int, default=20)
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--out", default="runs/startup")
+    args = ap.parse_args(argv)
+    if args.runs < 1 or args.robots < 1 or args.max_steps < 1:
+        raise SystemExit("startup.py: --runs, --robots and --max-steps must be at least 1")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    rows = []
+    for k in range(args.runs):
+        seed = args.first_seed + k
+        row = one(args.robots, args.map, seed, args.max_steps, out / f"{stamp}-s{seed}")
+        rows.append(row)
+        print(f"run {k + 1}/{args.runs} seed {seed}: "
+              + (f"first step after {row['ready_s']:.1f} s (wall {row['wall_s']} s)"
+                 if row["ok"] else f"FAILED ({row['error']}; missing {row['missing']})"),
+              flush=True)
+    with (out / "startup.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    ok = [r["ready_s"] for r in rows if r["ok"]]
+    print(f"{args.robots} robot processes on {args.map}: {len(ok)}/{len(rows)} came up"
+          + (f"; time to the first step median {statistics.median(ok):.1f} s, worst "
+             f"{max(ok):.1f} s" if ok else ""))
+    return 0 if len(ok) == len(rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,39 @@
+"""bench/startup.py on a small scale: it starts the runs, reads the time to the first step
+from the world's log, and counts a run whose robots never came up as a failure."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+
+from conftest import ROOT, bench_module
+
+
+def test_the_startup_bench_times_the_first_step(tmp_path):
+    r = subprocess.run([sys.executable, str(ROOT / "bench" / "startup.py"), "--robots", "3",
+                        "--runs", "2", "--map", "corridors", "--max-steps", "3", "--out",
+                        str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "3 robot processes on corridors: 2/2 came up" in r.stdout
+    with (tmp_path / "startup.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [row["ok"] for row in rows] == ["True", "True"]
+    assert all(0 < float(row["ready_s"]) < 120 for row in rows)
+
+
+def test_a_world_log_without_the_clock_is_a_failure(tmp_path, monkeypatch):
+    bench = bench_module("startup")
+    out = tmp_path / "run"
+
+    def fake_run(cmd, **kw):
+        (out / "logs").mkdir(parents=True)
+        (out / "logs" / "world.log").write_text(
+            "[ERROR] [world]: robots [2, 3] did not come up within 120 s\n")
+        for i in (1, 2, 3):
+            (out / "logs" / f"robot_{i}.log").write_text("" if i == 3 else "up\n")
+        return subprocess.CompletedProcess(cmd, 1, "", "trigrid: robots [2, 3] did not come up")
+
+    monkeypatch.setattr(bench.subprocess, "run", fake_run)
+    row = bench.one(3, "corridors", 0, 3, out)
+    assert not row["ok"] and row["missing"] == "2 3" and row["missing_with_empty_log"] == "3"
