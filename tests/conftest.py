@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import importlib.util
+import json
 import os
+import subprocess
 from collections.abc import Iterator
 from pathlib import Path
 from types import ModuleType
@@ -47,3 +49,16 @@ def bench_module(name: str) -> ModuleType:
 def write_map(path: Path, text: str) -> Path:
     path.write_text(text)
     return path
+
+
+def direct_and_ros(tmp_path: Path, args: list[str]) -> dict[str, dict]:
+    """The summaries of `trigrid run ARGS` with the direct engine and with in-process ROS
+    nodes (both must succeed), by engine name; the ROS run's bag is tmp_path/ros/bag."""
+    out = {}
+    for name, extra in (("direct", ["--engine", "direct"]), ("ros", ["--in-process"])):
+        r = subprocess.run([str(TRIGRID), "run", *args, *extra, "--out", str(tmp_path / name),
+                            "--quiet", "--no-plot"], capture_output=True, text=True,
+                           timeout=300)
+        assert r.returncode == 0, r.stderr
+        out[name] = json.loads((tmp_path / name / "summary.json").read_text())
+    return out

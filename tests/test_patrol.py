@@ -3,7 +3,6 @@ first covered, and the idleness metrics recomputed here from the run's own posit
 
 from __future__ import annotations
 
-import json
 import math
 import subprocess
 from dataclasses import replace
@@ -13,7 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from conftest import TRIGRID
+from conftest import TRIGRID, direct_and_ros
 from trigrid_agent import policy
 from trigrid_agent.grid import NEIGHBOUR_OFFSETS, Grid
 from trigrid_agent.messages import SEARCH, VISITED
@@ -88,14 +87,8 @@ def test_search_mode_is_unchanged_and_has_no_idleness():
 
 
 def test_a_ros_patrol_run_gives_the_direct_run(tmp_path):
-    args = ["--map", "corridors", "--robots", "3", "--seed", "4", "--mode", "patrol",
-            "--patrol-steps", "40", "--quiet", "--no-plot"]
-    out = {}
-    for name, extra in (("direct", ["--engine", "direct"]), ("ros", ["--in-process"])):
-        r = subprocess.run([str(TRIGRID), "run", *args, *extra, "--out", str(tmp_path / name)],
-                           capture_output=True, text=True, timeout=300)
-        assert r.returncode == 0, r.stderr
-        out[name] = json.loads((tmp_path / name / "summary.json").read_text())
+    out = direct_and_ros(tmp_path, ["--map", "corridors", "--robots", "3", "--seed", "4",
+                                    "--mode", "patrol", "--patrol-steps", "40"])
     keys = ("steps", "search_steps", "idleness_average", "idleness_worst", "path_lengths")
     assert {k: out["ros"][k] for k in keys} == {k: out["direct"][k] for k in keys}
 

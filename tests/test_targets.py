@@ -4,14 +4,12 @@ are recomputed here from the run's own positions and replies, not taken from the
 
 from __future__ import annotations
 
-import json
 import math
-import subprocess
 
 import pytest
 import yaml
 
-from conftest import TRIGRID
+from conftest import direct_and_ros
 from trigrid_agent.messages import SEARCH
 from trigrid_world import cli, engine
 from trigrid_world.bagfile import read
@@ -109,14 +107,8 @@ def test_target_steps_for_the_sweep():
 
 
 def test_a_ros_target_run_gives_the_direct_run_and_its_bag_holds_the_finds(tmp_path):
-    args = ["--map", "corridors", "--robots", "3", "--seed", "4", "--targets", "3", "--quiet",
-            "--no-plot"]
-    out = {}
-    for name, extra in (("direct", ["--engine", "direct"]), ("ros", ["--in-process"])):
-        r = subprocess.run([str(TRIGRID), "run", *args, *extra, "--out", str(tmp_path / name)],
-                           capture_output=True, text=True, timeout=300)
-        assert r.returncode == 0, r.stderr
-        out[name] = json.loads((tmp_path / name / "summary.json").read_text())
+    out = direct_and_ros(tmp_path, ["--map", "corridors", "--robots", "3", "--seed", "4",
+                                    "--targets", "3"])
     keys = ("steps", "targets", "targets_known_step", "path_lengths", "end_reason")
     assert {k: out["ros"][k] for k in keys} == {k: out["direct"][k] for k in keys}
     run = read(tmp_path / "ros" / "bag")

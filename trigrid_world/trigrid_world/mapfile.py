@@ -163,6 +163,16 @@ def check_grid_fits(free: Polygon, side: float) -> None:
                        f"{have:.3g} m); use a smaller grid side")
 
 
+def _points_in_w(value: Any, key: str, free: Polygon) -> tuple[XY, ...]:
+    """A map's list of points (starts, targets), each of which must lie in W."""
+    pts = tuple(_points(value, key, 1))
+    for i, p in enumerate(pts):
+        if not free.covers(Point(p)):
+            raise MapError(f"{key.rstrip('s')} {i + 1} {list(p)} is not in the free space: "
+                           "move it inside the boundary and outside every obstacle")
+    return pts
+
+
 def vertex_estimate(wmap: WorldMap) -> float:
     """About how many grid vertices W holds: its area over a vertex's share of the plane."""
     return wmap.free.area / (SQRT3 / 2.0 * wmap.side * wmap.side)
@@ -235,11 +245,7 @@ def parse(text: str, origin: str = "<map>") -> WorldMap:
     check_grid_fits(free, side)
     start = None
     if data.get("start") is not None:
-        start = tuple(_points(data["start"], "start", 1))
-        for i, p in enumerate(start):
-            if not free.covers(Point(p)):
-                raise MapError(f"start {i + 1} {list(p)} is not in the free space: move it "
-                               "inside the boundary and outside every obstacle")
+        start = _points_in_w(data["start"], "start", free)
         for i in range(len(start)):
             for j in range(i):
                 if math.dist(start[i], start[j]) < 1e-6 * side:
@@ -247,10 +253,6 @@ def parse(text: str, origin: str = "<map>") -> WorldMap:
                                    "on one point cannot measure a bearing to each other")
     targets: tuple[XY, ...] = ()
     if data.get("targets") is not None:
-        targets = tuple(_points(data["targets"], "targets", 1))
-        for i, p in enumerate(targets):
-            if not free.covers(Point(p)):
-                raise MapError(f"target {i + 1} {list(p)} is not in the free space: move it "
-                               "inside the boundary and outside every obstacle")
+        targets = _points_in_w(data["targets"], "targets", free)
     shapely.prepare(free)
     return WorldMap(name, boundary, obstacles, free, side, rs, rc, start, text, targets)
