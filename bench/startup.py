@@ -23,11 +23,12 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-READY = re.compile(r"(\d+) robots ready after ([0-9.]+) s")
+READY = re.compile(r"\[([0-9.]+)\] \[world\]: (\d+) robots ready after ([0-9.]+) s")
 MISSING = re.compile(r"robots \[([0-9, ]+)\] did not come up")
 
 
 def one(robots: int, map_name: str, seed: int, max_steps: int, out: Path) -> dict:
+    started = time.time()
     t0 = time.monotonic()
     r = subprocess.run([str(ROOT / "scripts" / "trigrid"), "run", "--map", map_name,
                         "--robots", str(robots), "--seed", str(seed), "--max-steps",
@@ -41,7 +42,10 @@ def one(robots: int, map_name: str, seed: int, max_steps: int, out: Path) -> dic
     lost = sorted(int(x) for x in missing.group(1).split(",")) if missing else []
     empty = [i for i in lost if not (out / "logs" / f"robot_{i}.log").read_text().strip()]
     return {"seed": seed, "robots": robots, "ok": ready is not None and r.returncode in (0, 1),
-            "ready_s": float(ready.group(2)) if ready else None, "wall_s": round(wall, 1),
+            # from the command's start (every process started and discovered), and from the
+            # world node's (the hand-shake alone)
+            "first_step_s": round(float(ready.group(1)) - started, 1) if ready else None,
+            "ready_s": float(ready.group(3)) if ready else None, "wall_s": round(wall, 1),
             "exit": r.returncode, "missing": " ".join(map(str, lost)),
             "missing_with_empty_log": " ".join(map(str, empty)),
             "error": (r.stderr.strip().splitlines() or [""])[-1][:200] if not ready else ""}
@@ -67,17 +71,20 @@ def main(argv: list[str] | None = None) -> int:
         row = one(args.robots, args.map, seed, args.max_steps, out / f"{stamp}-s{seed}")
         rows.append(row)
         print(f"run {k + 1}/{args.runs} seed {seed}: "
-              + (f"first step after {row['ready_s']:.1f} s (wall {row['wall_s']} s)"
+              + (f"first step {row['first_step_s']:.1f} s after the command started "
+                 f"({row['ready_s']:.1f} s after the world did; wall {row['wall_s']} s)"
                  if row["ok"] else f"FAILED ({row['error']}; missing {row['missing']})"),
               flush=True)
     with (out / "startup.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    ok = [r["ready_s"] for r in rows if r["ok"]]
+    ok = [r["first_step_s"] for r in rows if r["ok"]]
+    hand = [r["ready_s"] for r in rows if r["ok"]]
     print(f"{args.robots} robot processes on {args.map}: {len(ok)}/{len(rows)} came up"
-          + (f"; time to the first step median {statistics.median(ok):.1f} s, worst "
-             f"{max(ok):.1f} s" if ok else ""))
+          + (f"; first step after the command started: median {statistics.median(ok):.1f} s, "
+             f"worst {max(ok):.1f} s (after the world started: median "
+             f"{statistics.median(hand):.1f} s, worst {max(hand):.1f} s)" if ok else ""))
     return 0 if len(ok) == len(rows) else 1
 
 

@@ -19,7 +19,8 @@ def test_the_startup_bench_times_the_first_step(tmp_path):
     with (tmp_path / "startup.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert [row["ok"] for row in rows] == ["True", "True"]
-    assert all(0 < float(row["ready_s"]) < 120 for row in rows)
+    assert all(0 < float(row["ready_s"]) <= float(row["first_step_s"]) < float(row["wall_s"])
+               for row in rows)
 
 
 def test_a_world_log_without_the_clock_is_a_failure(tmp_path, monkeypatch):

@@ -3,6 +3,7 @@ first covered, and the idleness metrics recomputed here from the run's own posit
 
 from __future__ import annotations
 
+import json
 import math
 import subprocess
 from dataclasses import replace
@@ -258,3 +259,26 @@ def test_edge_masks_survive_adopting_the_same_lattice_in_another_basis(k, a, b, 
         w_new = new.vertex((nu[0] + dj[0], nu[1] + dj[1]))
         assert math.dist(w_old, w_new) < 1e-9
     assert sorted(turn) == list(range(6))
+
+
+def test_the_bag_alone_gives_the_summarys_idleness_and_the_picture(tmp_path):
+    """An independent reader needs nothing but the bag: positions, stages and the map."""
+    from trigrid_world import cli
+    from trigrid_world.bagfile import read
+
+    out = tmp_path / "run"
+    r = subprocess.run([str(TRIGRID), "run", "--engine", "direct", "--map", "corridors",
+                        "--robots", "4", "--seed", "3", "--mode", "patrol", "--policy", "cycle",
+                        "--patrol-steps", "90", "--out", str(out), "--quiet", "--no-plot"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    run = read(out / "bag")
+    assert run.mode == "patrol"
+    idle = run.idleness(run.world_map())
+    assert idle is not None and len(idle.steps) == s["patrol_steps"] == 90
+    assert sum(idle.average) / len(idle.average) == pytest.approx(s["idleness_average"])
+    assert max(idle.worst) == s["idleness_worst"]
+    assert len(idle.labels) == s["vertices"]
+    assert cli.main(["inspect", str(out / "bag"), "--plot", str(tmp_path / "p")]) == 0
+    assert (tmp_path / "p" / "idleness.png").stat().st_size > 10_000

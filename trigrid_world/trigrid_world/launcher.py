@@ -124,6 +124,17 @@ def _die_with_parent() -> None:
         pass
 
 
+ROBOT_NICE = 10  # robots yield the CPU to the world, the one process every step waits for
+
+
+def _robot_child() -> None:
+    """In a robot's process: a lower CPU priority, then as every child. With many robots on
+    few cores, discovery keeps every process busy at start-up; at equal priority the world
+    got about 1/n of the CPU and could not even log (100 processes on 2 cores, bench/startup.py)."""
+    os.nice(ROBOT_NICE)
+    _die_with_parent()
+
+
 class ProcessGroup:
     """Children that are ended together: SIGINT, then SIGTERM, then SIGKILL."""
 
@@ -131,14 +142,14 @@ class ProcessGroup:
         self.procs: dict[str, subprocess.Popen] = {}
 
     def start(self, name: str, cmd: list[str], env: dict[str, str], log: Path,
-              stdout: int | None = None) -> subprocess.Popen:
+              stdout: int | None = None, robot: bool = False) -> subprocess.Popen:
         log.parent.mkdir(parents=True, exist_ok=True)
         with log.open("wb") as fh:
             proc = subprocess.Popen(
                 cmd, env=env, stdin=subprocess.DEVNULL,
                 stdout=stdout if stdout is not None else fh, stderr=fh,
                 start_new_session=True,  # our signal handler decides when children stop
-                preexec_fn=_die_with_parent,
+                preexec_fn=_robot_child if robot else _die_with_parent,
             )
         self.procs[name] = proc
         return proc

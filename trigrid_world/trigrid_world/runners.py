@@ -145,7 +145,7 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
             for i in range(1, params.robots + 1):
                 if i not in hosting.elsewhere:
                     group.start(f"robot_{i}", agent_command(param_file, i, hosting.namespace(i)),
-                                env, logs / f"robot_{i}.log")
+                                env, logs / f"robot_{i}.log", robot=True)
             if hosting.elsewhere:
                 tell_elsewhere(hosting, param_file, domain)
             world = group.start("world", world_command(param_file), env, logs / "world.log",
