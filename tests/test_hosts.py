@@ -165,3 +165,45 @@ def test_a_robot_started_by_hand_under_its_own_namespace_joins(tmp_path):
     assert s["path_lengths"] == direct["path_lengths"]
     assert s["search_steps"] == direct["search_steps"]
     assert read(out / "bag").counts.get("/team_b/scout_3/observation", 0) > 10
+
+
+@pytest.mark.parametrize("args", [
+    ["--namespaces", "/a,/b"], ["--namespaces", "/a,/a,/c"], ["--namespaces", "/a,b,/c"],
+    ["--namespaces", "/a,/b/,/c"], ["--namespaces", "/a,/1b,/c"], ["--elsewhere", "4"],
+    ["--elsewhere", "0-2"], ["--elsewhere", "two"], ["--elsewhere", "3-1"],
+    ["--dds-address", "198.18.1.1"], ["--dds-peers", "198.18.1.2"],
+    ["--dds-address", "host.local", "--domain", "3"], ["--domain", "102"],
+    ["--elsewhere", "1", "--engine", "direct"], ["--domain", "3", "--in-process"],
+    ["--namespaces", "/a,/b,/c", "--engine", "direct"], ["--ready-timeout", "0"],
+])
+def test_bad_hosting_options_are_one_line_exit_2(tmp_path, args):
+    out = tmp_path / "o"
+    r = subprocess.run([str(TRIGRID), "run", "--robots", "3", "--out", str(out), *args],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert r.stderr.startswith("trigrid: ") and not out.exists()
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--id", "1"], "--domain"), (["--ids", "1-9", "--domain", "3"], "1..3"),
+    (["--domain", "3"], "--id N or --ids"),
+    (["--ids", "1-2", "--namespace", "/x", "--domain", "3"], "with --id"),
+])
+def test_bad_agent_options_are_one_line_exit_2(tmp_path, args, says):
+    pf = tmp_path / "params.yaml"
+    pf.write_text("/world:\n  ros__parameters:\n    robots: 3\n")
+    r = subprocess.run([str(TRIGRID), "agent", "--params-file", str(pf), *args],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and says in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_the_world_refuses_namespaces_that_cannot_name_the_team():
+    from trigrid_world.mapfile import MapError
+    from trigrid_world.world_node import robot_namespaces
+
+    assert robot_namespaces([1, 2], [""]) == {1: "/robot_1", 2: "/robot_2"}
+    assert robot_namespaces([1, 2], ["/a/x", "/b"]) == {1: "/a/x", 2: "/b"}
+    for bad in (["/a"], ["/a", "/a"], ["/a", "b"], ["/a", "/b c"]):
+        with pytest.raises(MapError):
+            robot_namespaces([1, 2], bad)

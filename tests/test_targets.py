@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 
-import pytest
 import yaml
 
 from conftest import direct_and_ros
@@ -86,15 +85,34 @@ def test_random_targets_sit_on_distinct_vertices_of_t_hat_and_follow_the_seed():
 
 
 def test_finds_travel_over_the_radio():
-    """Some robot knows of more targets than it found itself: the rest came by radio."""
+    """Some robot knows of a target it never came within rs of: that news came by radio."""
     world, robots = engine.build(RunParams(map="paper_like", robots=6, seed=1, targets=5))
-    engine.drive(world, robots)
-    s = world.summary()
-    for i, r in robots.items():
-        own = sum(t["found_by"] == i for t in s["targets"])
-        if len(r.finds.states) > own:
-            return
-    pytest.fail("no robot learnt of a find it did not make")
+    sensed: dict[int, set] = {i: set() for i in robots}
+
+    def on_step(_w, exchange) -> None:
+        for i, o in exchange.observations.items():
+            if robots[i].grid is not None:
+                sensed[i] |= {robots[i].grid.label(t) for t in o.targets}
+
+    engine.drive(world, robots, on_step)
+    heard = {i: set(r.finds.states) - sensed[i] for i, r in robots.items()}
+    assert any(heard.values()), "no robot learnt of a find it did not make"
+
+
+def test_a_target_two_robots_reach_together_goes_to_the_lower_id():
+    doc = dict(MAP, start=[[3.0, 1.0], [3.0, 2.4], [7.5, 7.0]], targets=[[3.0, 1.7]])
+    from trigrid_world.mapfile import parse
+    from trigrid_world.world import World, WorldConfig
+
+    world = World(parse(yaml.safe_dump(doc)), WorldConfig(robots=3, seed=0))
+    world.stages = {1: SEARCH, 2: SEARCH, 3: SEARCH}
+    world.k = 5
+    world._score_targets()
+    assert world.found == [(5, 1)]
+    world.stages[1] = 0                           # stage 1 finds nothing
+    world.found = [None]
+    world._score_targets()
+    assert world.found == [(5, 2)]
 
 
 def test_target_steps_for_the_sweep():
