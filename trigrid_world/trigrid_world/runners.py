@@ -66,6 +66,7 @@ def run_in_process(params: RunParams, out: Path, progress: ProgressLine,
                    namespaces: tuple[str, ...] = ()) -> dict | None:
     from .launcher import agent_parameters, private_domain, ros_env
 
+    saved = dict(os.environ)   # the run's DDS environment is the run's, not the caller's
     with private_domain() as domain:
         os.environ.update(ros_env(domain))
         import rclpy
@@ -111,6 +112,8 @@ def run_in_process(params: RunParams, out: Path, progress: ProgressLine,
                     n.close()
                 n.destroy_node()
             ctx.try_shutdown()
+            os.environ.clear()
+            os.environ.update(saved)
 
 
 def run_processes(params: RunParams, out: Path, progress: ProgressLine,
