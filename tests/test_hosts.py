@@ -77,6 +77,13 @@ def hosts():
             ip("addr", "add", f"{addr}/24", "dev", "eth0", ns=names[h])
             ip("link", "set", "eth0", "up", ns=names[h])
             ip("route", "add", "198.18.0.0/15", "via", gateway, ns=names[h])
+        # DDS enumerates interfaces once, at start: a link still coming up would be missed
+        deadline = time.monotonic() + 10
+        for h in ADDRESSES:
+            while json.loads(ip("-j", "link", "show", "dev", "eth0", ns=names[h]).stdout)[0][
+                    "operstate"] != "UP":
+                assert time.monotonic() < deadline, f"{h}'s link did not come up"
+                time.sleep(0.05)
         yield names
     finally:
         for n in names.values():
@@ -173,6 +180,7 @@ def test_a_robot_started_by_hand_under_its_own_namespace_joins(tmp_path):
     ["--elsewhere", "0-2"], ["--elsewhere", "two"], ["--elsewhere", "3-1"],
     ["--dds-address", "198.18.1.1"], ["--dds-peers", "198.18.1.2"],
     ["--dds-address", "host.local", "--domain", "3"], ["--domain", "102"],
+    ["--dds-address", "198.18.250.1", "--domain", "3"],
     ["--elsewhere", "1", "--engine", "direct"], ["--domain", "3", "--in-process"],
     ["--namespaces", "/a,/b,/c", "--engine", "direct"], ["--ready-timeout", "0"],
 ])

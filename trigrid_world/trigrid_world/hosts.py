@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import ipaddress
 import os
+import socket
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -120,6 +121,12 @@ def parse_dds(address: str | None, peers: str | None, domain: int | None
         except ValueError:
             raise UsageError(f"{a!r} is not an IPv4 address (--dds-address, --dds-peers)"
                              ) from None
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        try:   # DDS would bind nothing and wait forever: say so now
+            probe.bind((address, 0))
+        except OSError:
+            raise UsageError(f"--dds-address {address} is not an address of this host: give "
+                             "the address of its interface on the robots' network") from None
     return address, tuple(got[1:])
 
 
