@@ -168,8 +168,8 @@ class Cycle(Split):
         return slot
 
     def _towards(self, view: View, goal: Label) -> Label | None:
-        """A step along a shortest path over the robot's map (the walk's own edge when free:
-        an edge the walk assumed free may turn out blocked, then the robot goes round)."""
+        """A step towards `goal`: straight there when it is a neighbour (on the walk it always
+        is), else along a shortest path over the robot's map (joining the walk)."""
         if goal in view.candidates:
             return goal
         dist, parent, _ = paths.search(view.robot_map, view.here, self.blocked,
