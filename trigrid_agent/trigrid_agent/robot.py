@@ -261,8 +261,7 @@ class Robot:
         }
         view = policy.View(here, tuple(candidates), self.robot_map, grid, tuple(unreachable),
                            others, self._claims(decoded), obs.step, self.visits.states,
-                           self.edges.states,
-                           tuple(n.id for n in obs.neighbours if not n.bearing_valid))
+                           self.edges.states)
         nxt = self.policy.choose(view)
         if nxt is None and self.params.mode == "patrol" and candidates:
             # patrolling has no stop rule: with nothing unvisited known, a random neighbour

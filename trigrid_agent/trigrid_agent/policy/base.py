@@ -29,7 +29,6 @@ class View:
     step: int = 0                        # the step clock, which every robot shares
     visits: Mapping[Label, int] = field(default_factory=dict)  # last visits, if shared
     edges: Mapping[Label, int] = field(default_factory=dict)   # 1 + blocked mask, if shared
-    colocated: tuple[int, ...] = ()      # robots on this very vertex (no bearing to them)
 
 
 class Policy:
