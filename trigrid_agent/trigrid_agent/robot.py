@@ -263,10 +263,10 @@ class Robot:
                            others, self._claims(decoded), obs.step, self.visits.states,
                            self.edges.states)
         nxt = self.policy.choose(view)
-        if nxt is None and self.params.mode == "patrol" and candidates:
+        if nxt is None and self.params.mode == "patrol":
             # patrolling has no stop rule: with nothing unvisited known, a random neighbour
             # (eq. 4 without eq. 5), drawn from the robot's own stream like every choice
-            nxt = sorted(candidates)[int(self.rng.integers(len(candidates)))]
+            nxt = self.policy.any_neighbour(view)
         self.stopped = nxt is None
         return pos if nxt is None else grid.vertex(nxt)
 

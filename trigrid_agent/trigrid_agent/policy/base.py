@@ -47,6 +47,15 @@ class Policy:
     def choose(self, view: View) -> Label | None:
         raise NotImplementedError
 
+    def draw(self, options: list[Label]) -> Label:
+        """One of `options`, uniformly, from the robot's own stream (one draw)."""
+        return options[int(self.rng.integers(len(options)))]
+
+    def any_neighbour(self, view: View) -> Label | None:
+        """A uniformly random reachable neighbour (eq. 4's draw): the same for the same set
+        whatever its order; None, with no draw, when there is none."""
+        return self.draw(sorted(view.candidates)) if view.candidates else None
+
     @property
     def target(self) -> Label | None:
         """The vertex the robot is heading for, for peers to read (None: none declared)."""

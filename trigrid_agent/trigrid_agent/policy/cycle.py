@@ -26,6 +26,7 @@ from collections.abc import Callable
 from functools import lru_cache
 
 from ..grid import NEIGHBOUR_OFFSETS, Label
+from ..messages import VISITED
 from . import paths
 from .base import View
 from .split import Split
@@ -137,11 +138,10 @@ class Cycle(Split):
         self.note_edges(view)
         self.plan, self.goal = [], None
         if self.walk_of != m.visited_count:
-            visited = [v for v, s in m.states.items() if m.visited(v)]
+            visited = [v for v, s in m.states.items() if s == VISITED]
             if any(v not in view.edges for v in visited):
                 # some visited vertex's edges have not reached us yet: patrol at random
-                ordered = sorted(view.candidates)
-                return ordered[int(self.rng.integers(len(ordered)))] if ordered else None
+                return self.any_neighbour(view)
             masks = {v: view.edges[v] for v in visited}
             part = component(masks, view.here)
             self.walk = tour(frozenset((v, masks[v]) for v in part))
@@ -178,5 +178,4 @@ class Cycle(Split):
             hop = paths.path_to(parent, view.here, goal)[0]
             if hop in view.candidates:
                 return hop
-        ordered = sorted(view.candidates)
-        return ordered[int(self.rng.integers(len(ordered)))] if ordered else None
+        return self.any_neighbour(view)

@@ -40,7 +40,7 @@ class Nearest(Policy):
 
     def pick_unvisited(self, view: View, unvisited: list[Label]) -> Label:
         """Eq. (4) among unvisited neighbours: uniformly at random."""
-        return unvisited[int(self.rng.integers(len(unvisited)))]
+        return self.draw(unvisited)
 
     def choose(self, view: View) -> Label | None:
         self.note_edges(view)
@@ -72,5 +72,4 @@ class Nearest(Policy):
             return self.plan.pop(0)
         # No way known (only while the sensing of a gap catches up): a random step, as eq. (4).
         self.plan = []
-        ordered = sorted(view.candidates)
-        return ordered[int(self.rng.integers(len(ordered)))] if ordered else None
+        return self.any_neighbour(view)

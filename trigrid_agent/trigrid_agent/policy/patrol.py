@@ -32,4 +32,4 @@ class Conscientious(Policy):
         age = [view.visits.get(c, 0) for c in ordered]  # 0: never visited, the oldest
         oldest = min(age)
         options = [c for c, a in zip(ordered, age, strict=True) if a == oldest]
-        return options[int(self.rng.integers(len(options)))]
+        return self.draw(options)

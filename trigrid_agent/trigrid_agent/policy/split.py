@@ -115,7 +115,7 @@ class Split(Nearest):
             along = math.cos(math.atan2(p[1] - here[1], p[0] - here[0]) - self.heading)
             score.append(_enclosure(states, c) + self.heading_weight * along)
         best = max(score)
-        return self._draw([c for c, s in zip(unvisited, score, strict=True) if s >= best - 1e-9])
+        return self.draw([c for c, s in zip(unvisited, score, strict=True) if s >= best - 1e-9])
 
     def _divide(self, view: View, unvisited: list[Label]) -> Label | None:
         m = view.robot_map
@@ -150,8 +150,5 @@ class Split(Nearest):
         clearance = [min(math.hypot(p[0] - o[0], p[1] - o[1]) for o in view.others.values())
                      for p in pts]
         best = max(clearance)
-        return self._draw([c for c, d in zip(unvisited, clearance, strict=True)
-                           if d >= best - 1e-9 * view.grid.side])
-
-    def _draw(self, options: list[Label]) -> Label:
-        return options[int(self.rng.integers(len(options)))]
+        return self.draw([c for c, d in zip(unvisited, clearance, strict=True)
+                          if d >= best - 1e-9 * view.grid.side])

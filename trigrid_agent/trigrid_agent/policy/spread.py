@@ -23,4 +23,4 @@ class Spread(Nearest):
         best = max(clearance)
         tied = [c for c, d in zip(unvisited, clearance, strict=True)
                 if d >= best - 1e-9 * view.grid.side]
-        return tied[int(self.rng.integers(len(tied)))]
+        return self.draw(tied)
