@@ -108,7 +108,7 @@ class Decoded:
     target: Label | None = None
     visits: list[tuple[Label, int]] = field(default_factory=list)
     edges: list[tuple[Label, int]] = field(default_factory=list)
-    finds: list[Label] = field(default_factory=list)
+    finds: list[tuple[Label, int]] = field(default_factory=list)  # (vertex, 1) per find
 
 
 @dataclass
@@ -221,7 +221,7 @@ class Robot:
                 self.robot_map.merge(d.entries)
                 self.visits.merge(d.visits)
                 self.edges.merge(d.edges)
-                self.finds.merge((lb, 1) for lb in d.finds)
+                self.finds.merge(d.finds)
         for t in obs.targets:
             self.finds.mark(grid.label(t), 1)
         if self.params.targets and len(self.finds.states) >= self.params.targets:
@@ -326,21 +326,19 @@ class Robot:
         grid = Grid(link.decode_angle(m.theta) % (2 * math.pi), float(qx), float(qy),
                     self.params.side)
         entries: list[tuple[Label, int]] = []
-        same_grid = self.stage == SEARCH and m.origin == self.origin
-        if len(m.map) and self.grid is not None and same_grid:
-            xs, ys = link.decode_points(np.array(m.map.x), np.array(m.map.y))
-            labels = self.grid.snap(xs.tolist(), ys.tolist(), SNAP)
-            for label, state in zip(labels, m.map.state, strict=True):
-                if label is not None:
-                    entries.append((label, int(state)))
-                else:
-                    self.rejected_entries += 1
-            ledger.learn(entries)
         target = None
         visits: list[tuple[Label, int]] = []
         edges: list[tuple[Label, int]] = []
-        finds: list[Label] = []
-        if self.grid is not None and same_grid:
+        finds: list[tuple[Label, int]] = []
+        if self.grid is not None and self.stage == SEARCH and m.origin == self.origin:
+            if len(m.map):
+                labels = self._snap(link, m.map.x, m.map.y)
+                for label, state in zip(labels, m.map.state, strict=True):
+                    if label is not None:
+                        entries.append((label, int(state)))
+                    else:
+                        self.rejected_entries += 1
+                ledger.learn(entries)
             if m.target is not None:
                 target = self._snap(link, [m.target[0]], [m.target[1]])[0]
             if len(m.visits):
@@ -351,8 +349,8 @@ class Robot:
                 ledger.edges.learn(edges)
             if m.finds:
                 labels = self._snap(link, [p[0] for p in m.finds], [p[1] for p in m.finds])
-                finds = [lb for lb in labels if lb is not None]
-                ledger.finds.learn((lb, 1) for lb in finds)
+                finds = [(lb, 1) for lb in labels if lb is not None]
+                ledger.finds.learn(finds)
         return Decoded(m.sender, m.stage, m.origin, grid, entries, target, visits, edges, finds)
 
     def _values(self, link: Link, fragment: ValueFragment) -> list[tuple[Label, int]]:
@@ -381,9 +379,7 @@ class Robot:
 
     def _reply(self, obs: Observation, target: Point, grid_next: Grid) -> StepReply:
         _, links = self._geometry[obs.step]
-        claim = None
-        if self.stage == SEARCH and self.grid is not None and self.policy.target is not None:
-            claim = self.grid.vertex(self.policy.target)
+        claim = self.policy.target if self.stage == SEARCH and self.grid is not None else None
         outbox = []
         for peer in sorted(links):
             link = links[peer]
@@ -407,8 +403,8 @@ class Robot:
             (qx,), (qy,) = link.encode_points(np.array([grid_next.qx]), np.array([grid_next.qy]))
             declared = None
             if claim is not None:
-                (tx,), (ty,) = link.encode_points(np.array([claim[0]]), np.array([claim[1]]))
-                declared = (float(tx), float(ty))
+                (tx,), (ty,) = self._encode(link, [claim])
+                declared = (tx, ty)
             outbox.append(
                 RadioMessage(
                     sender=self.robot_id,
