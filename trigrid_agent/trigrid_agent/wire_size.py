@@ -21,6 +21,7 @@ ENCAPSULATION = 4      # CDR header: representation id and options
 _POINT = 24            # geometry_msgs/Point: three float64
 _ENTRY = 17            # MapEntry: float64 x, float64 y, uint8 state
 _VALUE = 20            # VertexValue: float64 x, float64 y, uint32 value
+_TAIL = (_VALUE, _VALUE, _POINT)  # the sequences after the target: visits, edges, finds
 
 
 def _align(offset: int, size: int) -> int:
@@ -46,15 +47,19 @@ def _sequence(offset: int, count: int, size: int) -> int:
     return _align(offset, 8) + _align(size, 8) * (count - 1) + size
 
 
-def _after_map(offset: int, entries: int, visits: int = 0, edges: int = 0,
-               finds: int = 0) -> int:
-    """From the end of the map's length field to the end of the message."""
-    o = _sequence(offset, entries, _ENTRY)
-    o += 1                               # has_target: bool
-    o = _align(o, 8) + _POINT            # target: always on the wire, zero when undeclared
-    o = _sequence(_align(o, 4) + 4, visits, _VALUE)
-    o = _sequence(_align(o, 4) + 4, edges, _VALUE)
-    return _sequence(_align(o, 4) + 4, finds, _POINT)
+def _after_entries(offset: int, entries: int) -> int:
+    """From the end of the map's length field to the end of the target."""
+    o = _sequence(offset, entries, _ENTRY) + 1   # has_target: bool
+    return _align(o, 8) + _POINT         # target: always on the wire, zero when undeclared
+
+
+def _after_map(offset: int, entries: int, *tail: int) -> int:
+    """From the end of the map's length field to the end of the message; `tail` counts the
+    _TAIL sequences' items."""
+    o = _after_entries(offset, entries)
+    for count, size in zip(tail, _TAIL, strict=True):
+        o = _sequence(_align(o, 4) + 4, count, size)   # each after its length field
+    return o
 
 
 Counts = tuple[int, int, int, int]  # map entries, visits, edges, finds of one message
@@ -95,10 +100,9 @@ def raw_map_bytes(data: bytes) -> int:
     for _ in range(count):
         o = _to_map(o)
         (n,) = struct.unpack_from("<I", body, o - 4)
-        o = _sequence(o, n, _ENTRY) + 1
-        o = _align(o, 8) + _POINT
+        o = _after_entries(o, n)
         tail = []
-        for size in (_VALUE, _VALUE, _POINT):   # visits, edges, finds
+        for size in _TAIL:
             o = _align(o, 4)
             (k,) = struct.unpack_from("<I", body, o)
             o = _sequence(o + 4, k, size)
