@@ -8,7 +8,6 @@ Only the run-level topics are decoded; the rest are counted.
 from __future__ import annotations
 
 import json
-import math
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -95,7 +94,7 @@ class BagRun:
         2 visits the vertex of T^ it stands on (within COVER_TOL sides) at each step, and
         after T^ was first covered every step scores each vertex's steps since its last
         visit. None if stage 1 never ended or T^ was never covered."""
-        from .world import COVER_TOL, vertex_set
+        from .world import standing_on, vertex_set
 
         team, kc = self.consensus_team(wmap), self.complete_step
         if team is None or kc is None:
@@ -104,14 +103,12 @@ class BagRun:
         labels = sorted(vertex_set(wmap, ref, live))
         index = {lb: j for j, lb in enumerate(labels)}
         last = np.zeros(len(labels))
-        tol = COVER_TOL * wmap.side
         out = Idleness(ref, labels, [], [], [], np.zeros(len(labels)))
         for s in self.steps:
             for p, stage, lost in zip(s.positions, s.stages, s.lost, strict=True):
                 if stage == SEARCH and not lost:
-                    lb = ref.label((float(p[0]), float(p[1])))
-                    v = ref.vertex(lb)
-                    if lb in index and math.hypot(v[0] - p[0], v[1] - p[1]) <= tol:
+                    lb = standing_on(ref, (float(p[0]), float(p[1])))
+                    if lb in index:
                         last[index[lb]] = s.step
             if s.step > kc:
                 idle = s.step - last

@@ -138,6 +138,12 @@ def random_starts(wmap: WorldMap, n: int, rng: np.random.Generator) -> list[XY]:
     return pts
 
 
+def standing_on(ref: Grid, p: XY) -> Label | None:
+    """The vertex of grid `ref` a robot at p stands on (within COVER_TOL sides), if any: what
+    counts as a visit, for the world's score and for anyone replaying a recorded run."""
+    return ref.snap((p[0],), (p[1],), COVER_TOL)[0]
+
+
 def vertex_set(wmap: WorldMap, ref: Grid, robots: list[XY]) -> set[Label]:
     """T^: vertices of grid `ref` in W reachable along free edges from the robots' vertices."""
     return set(vertex_distances(wmap, ref, robots))
@@ -150,12 +156,10 @@ def vertex_distances(wmap: WorldMap, ref: Grid, robots: list[XY]) -> dict[Label,
     with the set.
     """
     free = wmap.free
-    tol = COVER_TOL * wmap.side
     roots = []
     for p in robots:
-        lb = ref.label(p)
-        v = ref.vertex(lb)
-        if math.hypot(v[0] - p[0], v[1] - p[1]) <= tol and free.covers(Point(v)):
+        lb = standing_on(ref, p)
+        if lb is not None and free.covers(Point(ref.vertex(lb))):
             roots.append(lb)
     seen: dict[Label, int] = dict.fromkeys(roots, 0)
     queue = deque(seen)
@@ -444,10 +448,8 @@ class World:
             self._build_vertex_set()
         if self.reference is not None:
             for i, p, at in self._pending_visits:
-                lb = self.reference.label(p)
-                v = self.reference.vertex(lb)
-                near = math.hypot(v[0] - p[0], v[1] - p[1]) <= COVER_TOL * self.wmap.side
-                if lb in self.vertices and near:
+                lb = standing_on(self.reference, p)
+                if lb in self.vertices:
                     self.visits[i].add(lb)
                     if lb not in self.visited:
                         self.visited.add(lb)
