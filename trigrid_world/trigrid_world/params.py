@@ -51,10 +51,6 @@ class RunParams:
             policies.check(self.policy, self.mode if self.mode in MODES else None)
         except ValueError as exc:
             raise MapError(str(exc)) from None
-        if self.targets < 0:
-            raise MapError(f"targets must be 0 or more, got {self.targets}")
-        if self.targets and self.mode == "patrol":
-            raise MapError("targets are for a search (--mode search): a patrol never stops")
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)

@@ -64,7 +64,7 @@ class WorldConfig:
         if self.targets < 0:
             raise MapError(f"targets must be 0 or more, got {self.targets}")
         if self.targets and self.mode == "patrol":
-            raise MapError("targets are for a search: a patrol never stops")
+            raise MapError("targets are for a search (--mode search): a patrol never stops")
         if not 1 <= self.robots <= MAX_ROBOTS:
             raise MapError(f"robots must be between 1 and {MAX_ROBOTS}, got {self.robots}")
         if self.seed < 0:
@@ -358,8 +358,8 @@ class World:
         return [t for t, q in enumerate(self.targets) if math.dist(p, q) <= reach]
 
     def observation(self, i: int) -> Observation:
-        x, y = self.frames[i].from_world(self.positions[i])
         f = self.frames[i]
+        x, y = f.from_world(self.positions[i])
         return Observation(
             step=self.k,
             robot_id=i,
