@@ -64,6 +64,22 @@ def check_namespace(ns: str) -> str:
     return ns
 
 
+def check_namespaces(names: tuple[str, ...], robots: int, what: str) -> tuple[str, ...]:
+    """One namespace per robot, in id order, each valid and none repeated; else a ValueError
+    naming `what` (the option or parameter they came from)."""
+    if len(names) != robots:
+        raise ValueError(f"{what} names {len(names)} namespaces for {robots} robots: give one "
+                         "per robot, in id order")
+    try:
+        for n in names:
+            check_namespace(n)
+    except ValueError as exc:
+        raise ValueError(f"{what}: {exc}") from None
+    if len(set(names)) != len(names):
+        raise ValueError(f"{what} repeats a namespace: each robot needs its own")
+    return names
+
+
 def _full(name: str, robot_id: int, ns: str | None) -> str:
     return f"{ns or namespace(robot_id)}/{name}"
 

@@ -90,17 +90,10 @@ def parse_namespaces(text: str | None, robots: int) -> tuple[str, ...]:
     if not text:
         return ()
     names = tuple(n.strip() for n in text.split(",") if n.strip())
-    if len(names) != robots:
-        raise UsageError(f"--namespaces names {len(names)} namespaces for {robots} robots: "
-                         "give one per robot, in id order")
     try:
-        for n in names:
-            topics.check_namespace(n)
+        return topics.check_namespaces(names, robots, "--namespaces")
     except ValueError as exc:
-        raise UsageError(f"--namespaces: {exc}") from None
-    if len(set(names)) != len(names):
-        raise UsageError("--namespaces repeats a namespace: each robot needs its own")
-    return names
+        raise UsageError(str(exc)) from None
 
 
 def parse_dds(address: str | None, peers: str | None, domain: int | None

@@ -56,17 +56,12 @@ def robot_namespaces(robot_ids: list[int], given: list[str] | None) -> dict[int,
     names = [n for n in (given or []) if n]
     if not names:
         return {i: topics.namespace(i) for i in robot_ids}
-    if len(names) != len(robot_ids):
-        raise MapError(f"robot_namespaces names {len(names)} namespaces for "
-                       f"{len(robot_ids)} robots: give one per robot, in id order")
     try:
-        out = {i: topics.check_namespace(n.rstrip("/") or n) for i, n in zip(robot_ids, names,
-                                                                            strict=True)}
+        checked = topics.check_namespaces(tuple(n.rstrip("/") or n for n in names),
+                                          len(robot_ids), "robot_namespaces")
     except ValueError as exc:
-        raise MapError(f"robot_namespaces: {exc}") from None
-    if len(set(out.values())) != len(out):
-        raise MapError("robot_namespaces repeats a namespace: each robot needs its own")
-    return out
+        raise MapError(str(exc)) from None
+    return dict(zip(robot_ids, checked, strict=True))
 
 
 class WorldNode(Node):
