@@ -202,3 +202,16 @@ def test_sweep_mode_mistakes_are_one_line_exit_2(tmp_path, args):
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert not out.exists()
+
+
+def test_a_patrol_sweep_from_a_parameter_file_reports_idleness(tmp_path):
+    """The mode is the runs' own, whether --mode or a parameter file set it."""
+    pf = tmp_path / "p.yaml"
+    pf.write_text("mode: patrol\npolicy: cycle\npatrol_steps: 40\n")
+    r = subprocess.run([str(TRIGRID), "sweep", "--map", "corridors", "--robots", "3", "--trials",
+                        "1", "--params-file", str(pf), "--out", str(tmp_path / "sw"), "--quiet"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "idleness per |T^|/n" in r.stdout
+    (row,) = rows(tmp_path / "sw" / "sweep.csv")
+    assert row["policy"] == "cycle" and row["idleness_worst_norm"] != ""

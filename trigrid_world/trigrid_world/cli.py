@@ -520,6 +520,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                             mode="patrol" if mode == "patrol" else None,
                             targets=targets, patrol_steps=args.patrol_steps)
     base = validate(replace(params_from_args(ns), robots=max(counts, default=1)))
+    # what the runs are, whether the options or a parameter file said so
+    mode = "targets" if base.targets else base.mode
     policies = policies or [base.policy]
     for name in policies:
         try:
@@ -534,7 +536,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     except SweepError as exc:
         raise UsageError(str(exc)) from None
     what = {"search": "Search duration", "patrol": "Patrol idleness",
-            "targets": f"Steps to find {targets} targets"}[mode]
+            "targets": f"Steps to find {base.targets} targets"}[mode]
     png = sweep_figure(rows, out / "sweep.png", f"{what} vs number of robots — "
                        f"{Path(base.map).stem}, {args.trials} seeds each", mode)
     print(table(rows, mode))
