@@ -12,7 +12,6 @@ are given.
 from __future__ import annotations
 
 import ipaddress
-import os
 import socket
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +19,7 @@ from pathlib import Path
 from trigrid_agent import topics
 
 from .errors import UsageError
+from .launcher import dds_env
 
 PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 <!-- trigrid across hosts: UDPv4 on {address} only, no shared memory, unicast discovery. -->
@@ -136,13 +136,5 @@ def host_env(domain: int, address: str, peers: tuple[str, ...], profile_dir: Pat
     profile_dir.mkdir(parents=True, exist_ok=True)
     profile = profile_dir / f"fastdds_{address}.xml"
     profile.write_text(PROFILE.format(address=address))
-    env = dict(os.environ)
-    env.update(
-        ROS_DOMAIN_ID=str(domain),
-        ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET",
-        ROS_STATIC_PEERS=";".join(dict.fromkeys((address, *peers))),
-        RMW_IMPLEMENTATION="rmw_fastrtps_cpp",
-        FASTRTPS_DEFAULT_PROFILES_FILE=str(profile),
-        PYTHONUNBUFFERED="1",
-    )
-    return env
+    return dds_env(domain, profile, "SUBNET",
+                   ROS_STATIC_PEERS=";".join(dict.fromkeys((address, *peers))))

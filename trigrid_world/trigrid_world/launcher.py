@@ -50,17 +50,25 @@ def private_domain() -> Iterator[int]:
     raise RuntimeError("every ROS domain id 1-100 is held by another trigrid run")
 
 
-def ros_env(domain: int) -> dict[str, str]:
+def dds_env(domain: int, profile: Path, discovery: str, **extra: str) -> dict[str, str]:
+    """This process's environment for a run's child: its domain, Fast DDS with `profile`,
+    the discovery range, and `extra` (e.g. ROS_STATIC_PEERS)."""
     env = dict(os.environ)
-    root = Path(env.get("TRIGRID_ROOT", Path(__file__).resolve().parents[2]))
     env.update(
         ROS_DOMAIN_ID=str(domain),
-        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        ROS_AUTOMATIC_DISCOVERY_RANGE=discovery,
         RMW_IMPLEMENTATION="rmw_fastrtps_cpp",
-        FASTRTPS_DEFAULT_PROFILES_FILE=str(root / "config" / "fastdds_loopback.xml"),
+        FASTRTPS_DEFAULT_PROFILES_FILE=str(profile),
         PYTHONUNBUFFERED="1",
+        **extra,
     )
     return env
+
+
+def ros_env(domain: int) -> dict[str, str]:
+    """One host: DDS on loopback only (config/fastdds_loopback.xml)."""
+    root = Path(os.environ.get("TRIGRID_ROOT", Path(__file__).resolve().parents[2]))
+    return dds_env(domain, root / "config" / "fastdds_loopback.xml", "LOCALHOST")
 
 
 def agent_parameters(params: RunParams) -> dict[str, object]:
