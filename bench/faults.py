@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from trigrid_tools.bagfile import read
 from trigrid_world import engine
-from trigrid_world.bagfile import read
 from trigrid_world.launcher import processes_of
 from trigrid_world.params import RunParams
 

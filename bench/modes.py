@@ -33,7 +33,7 @@ TARGET_POLICIES = ("paper", "split")
 
 def _keyed(specs: dict[str, str], params: list, jobs: int, quiet: bool) -> list[dict]:
     """One direct run per RunParams, each row tagged with its map's name."""
-    from trigrid_world.sweep import one_run, run_pool
+    from trigrid_tools.sweep import one_run, run_pool
 
     names = {spec: name for name, spec in specs.items()}
     rows = run_pool(partial(_tagged, one=partial(one_run, engine="direct")), params, jobs,
@@ -100,9 +100,9 @@ def targets_table(rows: list[dict], maps: list[str], counts: list[int], k: int) 
 def main(argv: list[str] | None = None) -> int:
     from policies import csv_list, prepare_maps
 
+    from trigrid_tools.sweep import default_jobs
     from trigrid_world.mapfile import embedded_maps
     from trigrid_world.params import RunParams
-    from trigrid_world.sweep import default_jobs
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="runs/modes", help="output directory (runs/modes)")

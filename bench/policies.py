@@ -113,7 +113,7 @@ def one(task: tuple[str, str, str, int, int, int]) -> dict:
 
 def run_all(tasks: list[tuple], csv_path: Path, jobs: int, quiet: bool) -> tuple[list[dict], int]:
     """Run the tasks not yet in csv_path; (every row there, how many were run now)."""
-    from trigrid_world.sweep import SweepError, read_rows, run_pool
+    from trigrid_tools.sweep import SweepError, read_rows, run_pool
 
     try:
         rows = read_rows(csv_path, COLUMNS)
@@ -262,8 +262,8 @@ def csv_list(text: str, cast=str) -> list:
 def main(argv: list[str] | None = None) -> int:
     from trigrid_agent.policy import SEARCH_POLICIES as POLICIES
     from trigrid_agent.policy import check
+    from trigrid_tools.sweep import default_jobs
     from trigrid_world.mapfile import embedded_maps
-    from trigrid_world.sweep import default_jobs
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="runs/policies", help="output directory (runs/policies)")

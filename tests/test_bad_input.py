@@ -36,7 +36,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from trigrid_agent.policy import POLICIES, SEARCH_POLICIES
-from trigrid_world import cli
+from trigrid_tools import cli
 from trigrid_world.mapfile import MapError, parse
 
 GOOD = {

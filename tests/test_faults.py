@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from conftest import TRIGRID
+from trigrid_tools.bagfile import read, recover
+from trigrid_tools.inspect import report
 from trigrid_world import engine
-from trigrid_world.bagfile import read, recover
-from trigrid_world.inspect import report
 from trigrid_world.launcher import agent_command, processes_of
 from trigrid_world.params import RunParams
 

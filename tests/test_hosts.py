@@ -15,13 +15,14 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
 from conftest import TRIGRID
+from trigrid_tools.bagfile import read
 from trigrid_world import engine
-from trigrid_world.bagfile import read
-from trigrid_world.launcher import ros_env
+from trigrid_world.launcher import private_domain, ros_env
 from trigrid_world.params import RunParams
 
 ADDRESSES = {"world": "198.18.1.1", "a": "198.18.2.1", "b": "198.18.3.1"}
@@ -143,35 +144,88 @@ def test_robots_on_two_other_hosts_search_as_on_one(hosts, tmp_path):
     assert "198.18." not in ip("-o", "addr").stdout
 
 
-def test_a_robot_started_by_hand_under_its_own_namespace_joins(tmp_path):
-    out = tmp_path / "run"
+def run_with_robot_3_by_hand(tmp_path, run_args: list[str], robot_args: list[str],
+                             grace: float = 60.0) -> tuple[int | None, str, int, str, Path]:
+    """`trigrid run ... --elsewhere 3` and robot 3 started the plain ROS way (the node's own
+    module, --ros-args), concurrently: (robot's exit code, None if it was still running `grace`
+    s after the run ended; its stderr; the run's exit code and stderr; the run's directory).
+    The domain is held for the test, as every trigrid run holds its own."""
+    with private_domain() as domain:
+        return _run_with_robot_3(tmp_path / "run", run_args, robot_args, grace, domain)
+
+
+def _run_with_robot_3(out: Path, run_args: list[str], robot_args: list[str], grace: float,
+                      domain: int) -> tuple[int | None, str, int, str, Path]:
     run = subprocess.Popen(
         [str(TRIGRID), "run", "--map", "corridors", "--robots", "3", "--seed", "4",
-         "--elsewhere", "3", "--namespaces", "/robot_1,/robot_2,/team_b/scout_3",
-         "--domain", "93", "--out", str(out), "--quiet", "--no-plot"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+         "--elsewhere", "3", "--domain", str(domain), "--out", str(out), "--quiet", "--no-plot",
+         *run_args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    robot = None
     try:
         pf = out / "params.yaml"
         deadline = time.monotonic() + 60
         while not pf.exists() and time.monotonic() < deadline:
             time.sleep(0.2)
-        # the plain ROS way: the node's own module, a namespace remap, the id as a parameter
-        robot = subprocess.run(
-            [sys.executable, "-m", "trigrid_agent.agent_node", "--ros-args", "-r",
-             "__ns:=/team_b/scout_3", "-p", "robot_id:=3", "--params-file", str(pf)],
-            env=ros_env(93), capture_output=True, text=True, timeout=300)
-        assert robot.returncode == 0, robot.stderr
-        _, stderr = run.communicate(timeout=120)
-        assert run.returncode == 0, stderr
-        assert "trigrid agent --id 3 --namespace /team_b/scout_3" in stderr
+        robot = subprocess.Popen(
+            [sys.executable, "-m", "trigrid_agent.agent_node", "--ros-args", "-p",
+             "robot_id:=3", "--params-file", str(pf), *robot_args],
+            env=ros_env(domain), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        _, stderr = run.communicate(timeout=180)
+        try:
+            _, robot_err = robot.communicate(timeout=grace)
+        except subprocess.TimeoutExpired:
+            robot.kill()
+            _, robot_err = robot.communicate(timeout=30)
+            return None, robot_err, run.returncode, stderr, out
     finally:
-        if run.poll() is None:
-            run.kill()
+        for proc in (run, robot):
+            if proc is not None and proc.poll() is None:
+                proc.kill()
+    return robot.returncode, robot_err, run.returncode, stderr, out
+
+
+def assert_same_as_direct(out: Path) -> None:
     s = json.loads((out / "summary.json").read_text())
     direct = engine.run(RunParams(map="corridors", robots=3, seed=4)).summary()
     assert s["path_lengths"] == direct["path_lengths"]
     assert s["search_steps"] == direct["search_steps"]
+
+
+def test_a_robot_started_by_hand_under_its_own_namespace_joins(tmp_path):
+    robot, robot_err, code, stderr, out = run_with_robot_3_by_hand(
+        tmp_path, ["--namespaces", "/robot_1,/robot_2,/team_b/scout_3"],
+        ["-r", "__ns:=/team_b/scout_3"])
+    assert robot == 0, robot_err
+    assert code == 0, stderr
+    assert "trigrid agent --id 3 --namespace /team_b/scout_3" in stderr
+    assert_same_as_direct(out)
     assert read(out / "bag").counts.get("/team_b/scout_3/observation", 0) > 10
+
+
+RELAYED = {"observation": "/relay/obs_3", "radio/inbox": "/relay/inbox_3",
+           "move": "/relay/move_3", "radio/outbox": "/relay/outbox_3"}
+
+
+def test_a_robot_with_remapped_topics_joins_when_the_world_remaps_them_too(tmp_path):
+    """Topics world -> robot (observation, inbox) and robot -> world (move, outbox) remapped
+    at both ends, the ROS way: -r on the robot, --remap (the world's -r) on the run."""
+    robot_rules = [a for t, to in RELAYED.items() for a in ("-r", f"{t}:={to}")]
+    world_rules = [a for t, to in RELAYED.items() for a in ("--remap", f"/robot_3/{t}:={to}")]
+    robot, robot_err, code, stderr, out = run_with_robot_3_by_hand(
+        tmp_path, world_rules, robot_rules)
+    assert robot == 0, robot_err
+    assert code == 0, stderr
+    assert_same_as_direct(out)
+
+
+def test_a_robot_remapped_at_one_end_only_never_joins(tmp_path):
+    """The control for the test above: without the world's half, robot 3's observations go
+    nowhere, so the world never hears it and gives up after --ready-timeout."""
+    robot_rules = [a for t, to in RELAYED.items() for a in ("-r", f"{t}:={to}")]
+    _, _, code, stderr, _ = run_with_robot_3_by_hand(
+        tmp_path, ["--ready-timeout", "8"], robot_rules, grace=3)
+    assert code == 1, stderr
+    assert "[3]" in stderr and "did not come up" in stderr
 
 
 @pytest.mark.parametrize("args", [
@@ -183,6 +237,8 @@ def test_a_robot_started_by_hand_under_its_own_namespace_joins(tmp_path):
     ["--dds-address", "198.18.250.1", "--domain", "3"],
     ["--elsewhere", "1", "--engine", "direct"], ["--domain", "3", "--in-process"],
     ["--namespaces", "/a,/b,/c", "--engine", "direct"], ["--ready-timeout", "0"],
+    ["--remap", "/robot_1/observation"], ["--remap", "observation:=/x"],
+    ["--remap", "/robot_1/observation:=/x y"], ["--remap", "/a:=/b", "--in-process"],
 ])
 def test_bad_hosting_options_are_one_line_exit_2(tmp_path, args):
     out = tmp_path / "o"

@@ -11,9 +11,9 @@ import matplotlib.pyplot as plt
 
 from conftest import TRIGRID
 from trigrid_agent.policy import SEARCH_POLICIES as POLICIES
-from trigrid_world.bagfile import BagError, read
-from trigrid_world.inspect import bound, inspect, report
-from trigrid_world.plots import coverage_compare_axes
+from trigrid_tools.bagfile import BagError, read
+from trigrid_tools.inspect import bound, inspect, report
+from trigrid_tools.plots import coverage_compare_axes
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +58,7 @@ def test_inspect_recomputes_the_lower_bound_and_the_radio_budget(direct_run):
 
 
 def test_the_bound_is_the_worlds_bound_on_several_runs(tmp_path):
-    from trigrid_world.cli import main
+    from trigrid_tools.cli import main
 
     for i, (map_name, n, seed) in enumerate([("paper_like", 5, 3), ("office", 2, 1),
                                              ("corridors", 9, 0)]):

@@ -263,8 +263,8 @@ def test_edge_masks_survive_adopting_the_same_lattice_in_another_basis(k, a, b, 
 
 def test_the_bag_alone_gives_the_summarys_idleness_and_the_picture(tmp_path):
     """An independent reader needs nothing but the bag: positions, stages and the map."""
-    from trigrid_world import cli
-    from trigrid_world.bagfile import read
+    from trigrid_tools import cli
+    from trigrid_tools.bagfile import read
 
     out = tmp_path / "run"
     r = subprocess.run([str(TRIGRID), "run", "--engine", "direct", "--map", "corridors",

@@ -17,9 +17,9 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from conftest import TRIGRID
 from trigrid_agent.agent_node import AgentNode
+from trigrid_tools.bagfile import read
+from trigrid_tools.inspect import report
 from trigrid_world import engine
-from trigrid_world.bagfile import read
-from trigrid_world.inspect import report
 from trigrid_world.launcher import agent_parameters
 from trigrid_world.params import RunParams
 from trigrid_world.random_maps import random_map

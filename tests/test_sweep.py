@@ -1,20 +1,18 @@
+"""`trigrid sweep` end to end: rows, resuming, several policies, modes, ROS rows equal to direct
+rows (the table and picture alone: trigrid_tools/test/test_sweep_table.py)."""
+
 import csv
 import re
 import subprocess
 from pathlib import Path
 
-import matplotlib
 import pytest
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 
 from conftest import TRIGRID
 from trigrid_agent.policy import SEARCH_POLICIES as POLICIES
+from trigrid_tools.sweep import COLUMNS, target_steps
 from trigrid_world import engine
 from trigrid_world.params import RunParams
-from trigrid_world.plots import sweep_axes
-from trigrid_world.sweep import COLUMNS, table, target_steps
 
 NEW_COLUMNS = {"lower_bound", "lb_ratio", "radio_bytes_per_robot_step", "idleness_average_norm",
                "idleness_worst_norm", "targets_found_steps", "targets_known_steps"}
@@ -103,52 +101,6 @@ def test_a_sweep_directory_with_the_old_columns_is_refused(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["sweep.csv"]
 
 
-def fake_rows() -> list[dict]:
-    out = []
-    for policy, scale in (("paper", 5), ("nearest", 2)):
-        for n in (2, 4):
-            for seed in range(5):
-                bound = 100 // n + seed
-                out.append({"policy": policy, "robots": str(n), "seed": str(seed),
-                            "search_steps": str(scale * bound), "complete": "True",
-                            "lower_bound": str(bound), "lb_ratio": str(float(scale))})
-    out.append({"policy": "nearest", "robots": "4", "seed": "9", "search_steps": "",
-                "complete": "False", "lower_bound": "", "lb_ratio": ""})
-    return out
-
-
-def test_sweep_picture_has_a_curve_per_policy_and_the_lower_bound():
-    fig, ax = plt.subplots()
-    sweep_axes(ax, fake_rows(), "t")
-    lines = {ln.get_label(): ln for ln in ax.get_lines()}
-    assert set(lines) == {"paper: median, IQR band", "nearest: median, IQR band",
-                          "lower bound (median)"}
-    assert list(lines["paper: median, IQR band"].get_ydata()) == [5 * 52, 5 * 27]
-    assert list(lines["nearest: median, IQR band"].get_ydata()) == [2 * 52, 2 * 27]
-    lb = lines["lower bound (median)"]
-    assert lb.get_linestyle() == "--" and list(lb.get_ydata()) == [52, 27]
-    assert len(ax.collections) == 2, "one interquartile band per policy"
-    assert any("incomplete runs: 1" in t.get_text() for t in ax.texts)
-    plt.close(fig)
-
-
-def test_sweep_table_per_policy():
-    text = table(fake_rows())
-    paper, nearest = text.split("\n\n")
-    assert paper.startswith("policy paper:") and nearest.startswith("policy nearest:")
-    # robots runs complete median q25 q75 lb_ratio
-    assert paper.splitlines()[2].split() == ["2", "5", "5", "260", "255", "265", "5.00"]
-    assert nearest.splitlines()[3].split() == ["4", "6", "5", "54", "52", "56", "2.00"]
-
-
-def test_columns_are_the_documented_ones():
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
-    listed = readme.split("It appends each run to `sweep.csv`")[1]
-    first = re.search(r"`([^`]+)`", listed)
-    assert first is not None
-    assert [c.strip() for c in first.group(1).split(",")] == COLUMNS
-
-
 def test_sweep_with_ros_nodes_gives_the_direct_rows(tmp_path):
     """Radio bytes and the lower bound included: both engines count the same bytes."""
     common = ["--map", "corridors", "--robots", "3", "--trials", "1", "--first-seed", "5",
@@ -215,3 +167,11 @@ def test_a_patrol_sweep_from_a_parameter_file_reports_idleness(tmp_path):
     assert "idleness per |T^|/n" in r.stdout
     (row,) = rows(tmp_path / "sw" / "sweep.csv")
     assert row["policy"] == "cycle" and row["idleness_worst_norm"] != ""
+
+
+def test_columns_are_the_documented_ones():
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    listed = readme.split("It appends each run to `sweep.csv`")[1]
+    first = re.search(r"`([^`]+)`", listed)
+    assert first is not None
+    assert [c.strip() for c in first.group(1).split(",")] == COLUMNS

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from conftest import TRIGRID
-from trigrid_world.sweep import SweepError, connect
+from trigrid_tools.sweep import SweepError, connect
 
 DASK = Path(sys.executable).parent / "dask"
 
@@ -77,9 +77,9 @@ def test_a_cluster_sweep_gives_the_local_rows_and_resumes(cluster, tmp_path):
 
 
 def test_a_cluster_sweep_ships_the_map_file_with_each_run(cluster, tmp_path):
+    from trigrid_tools.sweep import one_run, run_shipped
     from trigrid_world.mapfile import load
     from trigrid_world.params import RunParams
-    from trigrid_world.sweep import one_run, run_shipped
 
     # a worker needs no copy of the file: the text travels with the task
     text = load("corridors").text

@@ -10,10 +10,11 @@ import yaml
 
 from conftest import direct_and_ros
 from trigrid_agent.messages import SEARCH
-from trigrid_world import cli, engine
-from trigrid_world.bagfile import read
+from trigrid_tools import cli
+from trigrid_tools.bagfile import read
+from trigrid_tools.sweep import target_steps
+from trigrid_world import engine
 from trigrid_world.params import RunParams
-from trigrid_world.sweep import target_steps
 
 MAP = {
     "name": "hall",

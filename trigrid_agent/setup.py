@@ -7,7 +7,7 @@ package_name = "trigrid_agent"
 
 setup(
     name=package_name,
-    # the version lives in package.xml, where ROS tools read it; all three packages share it
+    # the version lives in package.xml, where ROS tools read it; every package shares it
     version=re.search(r"<version>([^<]+)</version>",
                       (Path(__file__).parent / "package.xml").read_text()).group(1),
     packages=find_packages(exclude=["test"]),
@@ -16,6 +16,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
     ],
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},  # what makes `colcon test` run test/ with pytest
     zip_safe=True,
     maintainer="trigrid developers",
     maintainer_email="dev@trigrid.invalid",

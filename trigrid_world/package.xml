@@ -3,7 +3,7 @@
 <package format="3">
   <name>trigrid_world</name>
   <version>0.1.0</version>
-  <description>trigrid world: the pure world model (region, obstacles, sensing, radio), its rclpy node, the MCAP recorder and the CLI.</description>
+  <description>trigrid world: the pure world model (region, obstacles, sensing, radio), its rclpy node, the MCAP recorder and the process launcher.</description>
   <maintainer email="dev@trigrid.invalid">trigrid developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -20,10 +20,7 @@
   <exec_depend>python3-shapely</exec_depend>
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-distributed</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
-  <exec_depend>python3-mcap-ros2-support-pip</exec_depend>
   <exec_depend>python3-foxglove-sdk-pip</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rosidl_adapter</exec_depend>

@@ -4,7 +4,8 @@ The radio budget is counted by the pure world model, which both engines share, s
 call rclpy's serializer. This mirrors the layout rclpy's CDR serializer gives RadioBatch
 (a 4-byte encapsulation header, then little-endian XCDR1 with each field aligned to its own
 size, counted from the end of the header), so the direct engine and the ROS path report the
-same bytes; tests/test_wire_size.py pins it against rclpy.serialization.serialize_message.
+same bytes; trigrid_agent/test/test_wire_size.py pins it against
+rclpy.serialization.serialize_message.
 
 `raw_map_bytes` reads the same layout from a serialized batch, so `inspect` can say how much
 of a recording's radio traffic was map fragments without decoding every message.

@@ -1,1 +1,1 @@
-"""trigrid world: the pure world model, the world node, the recorder and the CLI."""
+"""trigrid world: the pure world model, the world node, the recorder and the launcher."""

@@ -12,6 +12,7 @@ are given.
 from __future__ import annotations
 
 import ipaddress
+import re
 import socket
 from dataclasses import dataclass
 from pathlib import Path
@@ -56,6 +57,7 @@ class Hosting:
     address: str | None = None           # this host's DDS address; None: loopback only
     peers: tuple[str, ...] = ()          # the other hosts' addresses
     ready_timeout: float = 120.0
+    remaps: tuple[str, ...] = ()         # the world's topic remaps, FROM:=TO (ROS syntax)
 
     @property
     def across_hosts(self) -> bool:
@@ -63,6 +65,23 @@ class Hosting:
 
     def namespace(self, robot_id: int) -> str:
         return self.namespaces[robot_id - 1] if self.namespaces else topics.namespace(robot_id)
+
+
+_TOPIC = re.compile(r"(/[A-Za-z_][A-Za-z0-9_]*)+")
+
+
+def parse_remaps(rules: list[str] | None) -> tuple[str, ...]:
+    """World-side remap rules, FROM:=TO with both absolute topic names: what a robot started
+    by hand with `-r observation:=/relay/obs_3` needs the world to do with /robot_3/observation
+    so that both ends of the topic agree, as every ROS remap of a connection does."""
+    out = []
+    for rule in rules or ():
+        src, sep, dst = rule.partition(":=")
+        if not sep or not _TOPIC.fullmatch(src) or not _TOPIC.fullmatch(dst):
+            raise UsageError(f"--remap {rule!r}: write FROM:=TO with absolute topic names, "
+                             "e.g. /robot_3/observation:=/relay/obs_3")
+        out.append(rule)
+    return tuple(out)
 
 
 def parse_ids(text: str, robots: int, what: str) -> frozenset[int]:

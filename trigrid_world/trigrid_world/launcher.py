@@ -92,9 +92,10 @@ def write_parameter_file(path: Path, params: RunParams, out_dir: Path,
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
 
 
-def world_command(param_file: Path) -> list[str]:
+def world_command(param_file: Path, remaps: tuple[str, ...] = ()) -> list[str]:
     return [sys.executable, "-m", "trigrid_world.world_node",
-            "--ros-args", "--params-file", str(param_file)]
+            "--ros-args", "--params-file", str(param_file),
+            *(arg for rule in remaps for arg in ("-r", rule))]
 
 
 def agent_command(param_file: Path, robot_id: int, namespace: str | None = None) -> list[str]:

@@ -151,7 +151,8 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
                                 env, logs / f"robot_{i}.log", robot=True)
             if hosting.elsewhere:
                 tell_elsewhere(hosting, param_file, domain)
-            world = group.start("world", world_command(param_file), env, logs / "world.log",
+            world = group.start("world", world_command(param_file, hosting.remaps), env,
+                                logs / "world.log",
                                 stdout=subprocess.PIPE)
 
             def pump() -> None:

@@ -1,5 +1,5 @@
-"""The stage-2 policies on hand-built maps: exact choices, the stop rule, completion, and the
-paper policy pinned to the runs it gave before the other policies existed."""
+"""The stage-2 policies on hand-built maps: exact choices, the stop rule, completion (whole
+runs: tests/test_policy_runs.py)."""
 
 from collections import deque
 
@@ -14,8 +14,6 @@ from trigrid_agent.messages import BLOCKED, OPEN, VISITED
 from trigrid_agent.policy import paths
 from trigrid_agent.policy.base import View
 from trigrid_agent.robot_map import RobotMap
-from trigrid_world import engine
-from trigrid_world.params import RunParams
 
 GRID = Grid(0.0, 0.0, 0.0, 1.0)
 
@@ -38,6 +36,27 @@ def corridor(length: int, visited: range, open_: tuple[int, ...]) -> RobotMap:
 def view(m: RobotMap, here, others=None, claims=None, unreachable=()) -> View:
     cands = tuple(w for w in neighbours(here) if m.get(w) >= OPEN and w not in unreachable)
     return View(here, cands, m, GRID, tuple(unreachable), others or {}, claims or {}, 0)
+
+
+def visited_among_open(here) -> RobotMap:
+    """A map of one visited vertex with its six neighbours open."""
+    m = RobotMap()
+    m.mark(here, VISITED)
+    for w in neighbours(here):
+        m.mark(w, OPEN)
+    return m
+
+
+def brute_distances(m: RobotMap, sources):
+    dist = {s: 0 for s in sources}
+    queue = deque(sources)
+    while queue:
+        u = queue.popleft()
+        for w in neighbours(u):
+            if w not in dist and m.get(w) >= OPEN:
+                dist[w] = dist[u] + 1
+                queue.append(w)
+    return dist
 
 
 def test_registry_and_bad_names():
@@ -154,15 +173,6 @@ def test_split_alone_hugs_what_is_done_then_follows_its_heading():
         assert p.choose(view(fresh, (0, 0))) == want
 
 
-def visited_among_open(here) -> RobotMap:
-    """A map of one visited vertex with its six neighbours open."""
-    m = RobotMap()
-    m.mark(here, VISITED)
-    for w in neighbours(here):
-        m.mark(w, OPEN)
-    return m
-
-
 def test_split_heads_away_from_q_the_teams_centre():
     fresh = visited_among_open((2, 1))
     p = policy.make("split", np.random.default_rng(0), 1)
@@ -179,18 +189,6 @@ def test_split_on_q_heads_away_from_the_robots_it_perceived():
     p = policy.make("split", np.random.default_rng(0), 1)
     p.choose(view(fresh, (0, 0), others={2: GRID.vertex((-1, 0)), 3: GRID.vertex((-1, 1))}))
     assert abs(p.heading - np.deg2rad(-30)) < 1e-9     # away from their centroid
-
-
-def brute_distances(m: RobotMap, sources):
-    dist = {s: 0 for s in sources}
-    queue = deque(sources)
-    while queue:
-        u = queue.popleft()
-        for w in neighbours(u):
-            if w not in dist and m.get(w) >= OPEN:
-                dist[w] = dist[u] + 1
-                queue.append(w)
-    return dist
 
 
 @settings(max_examples=60, deadline=None)
@@ -217,47 +215,6 @@ def test_searches_match_brute_force(cells, seed):
     for v, o in owner.items():
         best = min((brute_distances(m, [lb]).get(v, 10 ** 9), sid) for sid, lb in srcs)
         assert o == best[1]
-
-
-@pytest.mark.parametrize("robots,seed,steps", [(3, 0, 350), (12, 0, 134), (12, 1, 208),
-                                               (12, 2, 223)])
-def test_paper_policy_runs_are_unchanged(robots, seed, steps):
-    """Pinned from the runs before the other policies existed (same seed, same run)."""
-    s = engine.run(RunParams(robots=robots, seed=seed, policy="paper")).summary()
-    assert s["search_steps"] == steps
-
-
-@pytest.mark.parametrize("name", [p for p in policy.SEARCH_POLICIES if p != "paper"])
-def test_each_policy_searches_faster_than_paper_on_the_default_map(name):
-    steps = {p: [engine.run(RunParams(robots=8, seed=s, policy=p)).summary()["search_steps"]
-                 for s in range(4)] for p in ("paper", name)}
-    assert np.median(steps[name]) < 0.7 * np.median(steps["paper"])
-
-
-def test_a_declared_target_reaches_the_peer_as_the_same_vertex():
-    """Targets travel in the link frame (Remark 3.1): the receiver decodes the sender's
-    target to the same world vertex, through two private frames."""
-    world, robots = engine.build(RunParams(robots=6, seed=2, policy="split"))
-    checked = 0
-    while not world.done and checked < 30:
-        engine.step(world, robots)
-        declared = {}  # sender -> its target in the world frame, as it was sent this step
-        for i in world.live:
-            t = robots[i].policy.target
-            if robots[i].stage == 2 and t is not None:
-                declared[i] = world.frames[i].to_world(robots[i].grid.vertex(t))
-        if world.done:
-            break
-        for j in sorted(world.live):
-            for m in world.inbox(j):
-                d = robots[j]._decode(m)
-                if d is None or d.target is None:
-                    continue
-                got = world.frames[j].to_world(robots[j].grid.vertex(d.target))
-                want = declared[m.sender]
-                assert np.hypot(got[0] - want[0], got[1] - want[1]) < 1e-6
-                checked += 1
-    assert checked >= 30
 
 
 def test_split_leaves_a_vertex_a_peer_declared_to_the_peer():

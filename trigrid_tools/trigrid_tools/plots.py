@@ -13,11 +13,11 @@ import numpy as np
 from matplotlib.axes import Axes
 
 from trigrid_agent.grid import Grid, neighbours
+from trigrid_world.mapfile import WorldMap
+from trigrid_world.world import vertex_set
 
 from .bagfile import BagRun
-from .mapfile import WorldMap
 from .sweep import completed
-from .world import vertex_set
 
 COLOURS = plt.get_cmap("tab20").colors
 

@@ -22,8 +22,7 @@ from trigrid_agent import topics, wire_size
 from trigrid_agent.grid import Grid, Label
 from trigrid_agent.grid import Point as XY
 from trigrid_agent.messages import SEARCH
-
-from .mapfile import WorldMap, parse
+from trigrid_world.mapfile import WorldMap, parse
 
 
 class BagError(ValueError):
@@ -94,7 +93,7 @@ class BagRun:
         2 visits the vertex of T^ it stands on (within COVER_TOL sides) at each step, and
         after T^ was first covered every step scores each vertex's steps since its last
         visit. None if stage 1 never ended or T^ was never covered."""
-        from .world import standing_on, vertex_set
+        from trigrid_world.world import standing_on, vertex_set
 
         team, kc = self.consensus_team(wmap), self.complete_step
         if team is None or kc is None:
@@ -168,7 +167,7 @@ def _records(file: Path):
 
 def recover(path: str | Path, out: str | Path) -> tuple[Path, int]:
     """Copy every message that reached the disk into a complete, indexed rosbag2 directory."""
-    from .recorder import BagRecorder
+    from trigrid_world.recorder import BagRecorder
 
     src = mcap_path(Path(path))
     dst = BagRecorder(Path(out))

@@ -20,14 +20,22 @@ import yaml
 from trigrid_agent.policy import POLICIES
 from trigrid_agent.policy import check as check_policy
 from trigrid_agent.robot import MODES
+from trigrid_world import map_topic
+from trigrid_world.errors import EXIT_USAGE, RunError, UsageError
+from trigrid_world.hosts import (
+    Hosting,
+    check_domain,
+    host_env,
+    parse_dds,
+    parse_ids,
+    parse_namespaces,
+    parse_remaps,
+)
+from trigrid_world.mapfile import MapError, embedded_maps
+from trigrid_world.params import RunParams
+from trigrid_world.progress import ProgressLine
+from trigrid_world.runners import run_direct, run_in_process, run_processes
 
-from . import map_topic
-from .errors import EXIT_USAGE, RunError, UsageError
-from .hosts import Hosting, check_domain, host_env, parse_dds, parse_ids, parse_namespaces
-from .mapfile import MapError, embedded_maps
-from .params import RunParams
-from .progress import ProgressLine
-from .runners import run_direct, run_in_process, run_processes
 from .sweep import SWEEP_MODES
 
 # ------------------------------------------------------------------- params
@@ -129,7 +137,7 @@ def check_out_dir(out: Path) -> None:
 def validate(params: RunParams, announce: bool = False) -> RunParams:
     """Build the world once to surface every input problem before anything starts; with
     `announce`, say how big the search will be before it starts."""
-    from .world import World
+    from trigrid_world.world import World
 
     wmap = params.world_map()
     resolved = params.resolved(wmap)
@@ -209,14 +217,16 @@ def hosting_from_args(args: argparse.Namespace, robots: int) -> Hosting:
     if args.ready_timeout is not None and not 1 <= args.ready_timeout <= 3600:
         raise UsageError(f"--ready-timeout must be between 1 and 3600 s, got "
                          f"{args.ready_timeout}")
-    spread = elsewhere or address or domain is not None or args.ready_timeout is not None
+    remaps = parse_remaps(args.remap)
+    spread = (elsewhere or address or domain is not None or args.ready_timeout is not None
+              or remaps)
     if spread and (args.engine == "direct" or args.in_process):
-        raise UsageError("--elsewhere, --domain, --dds-address and --ready-timeout need "
-                         "separate processes (not --engine direct or --in-process)")
+        raise UsageError("--elsewhere, --domain, --dds-address, --ready-timeout and --remap "
+                         "need separate processes (not --engine direct or --in-process)")
     if args.namespaces and args.engine == "direct":
         raise UsageError("--namespaces is for ROS nodes (not --engine direct)")
     return Hosting(parse_namespaces(args.namespaces, robots), elsewhere or frozenset(),
-                   domain, address, peers, args.ready_timeout or 120.0)
+                   domain, address, peers, args.ready_timeout or 120.0, remaps)
 
 
 def cmd_agent(args: argparse.Namespace) -> int:
@@ -225,7 +235,7 @@ def cmd_agent(args: argparse.Namespace) -> int:
     import signal
     import subprocess
 
-    from .launcher import agent_command, ros_env
+    from trigrid_world.launcher import agent_command, ros_env
 
     if args.id is None and args.ids is None:
         raise UsageError("say which robots: --id N or --ids 2-4")
@@ -295,12 +305,12 @@ class _Parser(argparse.ArgumentParser):
 
 
 def version() -> str:
-    """The installed trigrid_world's version (its package.xml's, through setup.py)."""
+    """The installed trigrid_tools's version (its package.xml's, through setup.py)."""
     from importlib.metadata import PackageNotFoundError
     from importlib.metadata import version as installed
 
     try:
-        return installed("trigrid_world")
+        return installed("trigrid_tools")
     except PackageNotFoundError:
         return "unknown (not installed: run scripts/setup)"
 
@@ -378,6 +388,10 @@ def build_parser() -> argparse.ArgumentParser:
                      "(ROS_STATIC_PEERS: discovery needs no multicast)")
     run.add_argument("--ready-timeout", type=float,
                      help="seconds the world waits for every robot to come up (120)")
+    run.add_argument("--remap", action="append", metavar="FROM:=TO",
+                     help="remap one of the world's topics (repeatable), the other end of a "
+                     "remap given to a robot started by hand, e.g. "
+                     "/robot_3/observation:=/relay/obs_3")
     run.set_defaults(func=cmd_run)
 
     ag = sub.add_parser("agent", help="start robots of a run whose world runs elsewhere",
@@ -448,8 +462,9 @@ def build_parser() -> argparse.ArgumentParser:
 def cmd_map(args: argparse.Namespace) -> int:
     import yaml
 
-    from . import occupancy
-    from .mapfile import load, resolve
+    from trigrid_world import occupancy
+    from trigrid_world.mapfile import load, resolve
+
     from .plots import map_figure
 
     wmap = load(args.map)

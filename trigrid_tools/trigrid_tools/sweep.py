@@ -25,7 +25,7 @@ from typing import Any
 
 import yaml
 
-from .params import RunParams
+from trigrid_world.params import RunParams
 
 COLUMNS = ["robots", "seed", "policy", "vertices", "consensus_steps", "search_steps", "complete",
            "lower_bound", "lb_ratio", "radio_bytes_per_robot_step",
@@ -44,13 +44,13 @@ class SweepError(ValueError):
 
 def one_run(params: RunParams, engine: str) -> dict:
     if engine == "direct":
-        from . import engine as direct
+        from trigrid_world import engine as direct
 
         s = direct.run(params).summary()
     else:
         with tempfile.TemporaryDirectory(prefix="trigrid-sweep-") as tmp:
             out = Path(tmp) / "run"
-            cmd = [sys.executable, "-m", "trigrid_world.cli", "run", "--in-process", "--quiet",
+            cmd = [sys.executable, "-m", "trigrid_tools.cli", "run", "--in-process", "--quiet",
                    "--out", str(out), "--params-file", str(Path(tmp) / "p.yaml")]
             (Path(tmp) / "p.yaml").write_text(yaml.safe_dump(asdict(params)))
             r = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)

@@ -9,8 +9,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from trigrid_world.world import lb_ratio, lower_bound, vertex_distances
+
 from .bagfile import BagRun, read
-from .world import lb_ratio, lower_bound, vertex_distances
 
 COVERAGE_MARKS = (0.25, 0.5, 0.75, 0.9, 1.0)
 

@@ -8,8 +8,6 @@ from rclpy.serialization import serialize_message
 
 from trigrid_agent import convert, wire_size
 from trigrid_agent.messages import MapFragment, RadioMessage, ValueFragment
-from trigrid_world import engine
-from trigrid_world.params import RunParams
 
 
 def random_message(rng: np.random.Generator, entries: int, target: bool) -> RadioMessage:
@@ -60,18 +58,3 @@ def test_raw_map_bytes_refuses_what_is_not_a_batch():
     data = wire(3, 1, [random_message(np.random.default_rng(0), 3, True)])
     with pytest.raises(ValueError):
         wire_size.raw_map_bytes(data + b"\x00" * 8)
-
-
-def test_the_world_counts_every_outbox_byte():
-    """radio_bytes_per_robot_step is the serialized outboxes over the replies of the run."""
-    sizes: list[int] = []
-
-    def on_step(world, ex) -> None:
-        for i, r in ex.replies.items():
-            sizes.append(len(wire(r.move.step, i, list(r.outbox))))
-
-    world = engine.run(RunParams(map="corridors", robots=4, seed=3), on_step)
-    s = world.summary()
-    assert s["radio_bytes"] == sum(sizes)
-    assert s["radio_bytes_per_robot_step"] == round(sum(sizes) / len(sizes), 3)
-    assert 0 < s["radio_map_share"] < 1
