@@ -2,7 +2,7 @@
 until its first step?
 
     . scripts/env.sh && python bench/startup.py [--robots 50] [--runs 20] [--map office]
-        [--max-steps 20] [--out runs/startup]
+        [--max-steps 20] [--out runs/startup] [--discovery-server]
 
 Each run is `trigrid run` with one process per robot, ended after --max-steps steps (the
 search itself is not what is measured). Per run it reads the world's log: the seconds until
@@ -27,12 +27,13 @@ READY = re.compile(r"\[([0-9.]+)\] \[world\]: (\d+) robots ready after ([0-9.]+)
 MISSING = re.compile(r"robots \[([0-9, ]+)\] did not come up")
 
 
-def one(robots: int, map_name: str, seed: int, max_steps: int, out: Path) -> dict:
+def one(robots: int, map_name: str, seed: int, max_steps: int, out: Path,
+        extra: tuple[str, ...] = ()) -> dict:
     started = time.time()
     t0 = time.monotonic()
     r = subprocess.run([str(ROOT / "scripts" / "trigrid"), "run", "--map", map_name,
                         "--robots", str(robots), "--seed", str(seed), "--max-steps",
-                        str(max_steps), "--out", str(out), "--quiet", "--no-plot"],
+                        str(max_steps), "--out", str(out), "--quiet", "--no-plot", *extra],
                        capture_output=True, text=True, timeout=900)
     wall = time.monotonic() - t0
     log = (out / "logs" / "world.log")
@@ -59,6 +60,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-steps", type=int, default=20)
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--out", default="runs/startup")
+    ap.add_argument("--discovery-server", action="store_true",
+                    help="runs with `trigrid run --discovery-server`")
     args = ap.parse_args(argv)
     if args.runs < 1 or args.robots < 1 or args.max_steps < 1:
         raise SystemExit("startup.py: --runs, --robots and --max-steps must be at least 1")
@@ -68,7 +71,8 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for k in range(args.runs):
         seed = args.first_seed + k
-        row = one(args.robots, args.map, seed, args.max_steps, out / f"{stamp}-s{seed}")
+        row = one(args.robots, args.map, seed, args.max_steps, out / f"{stamp}-s{seed}",
+                  ("--discovery-server",) if args.discovery_server else ())
         rows.append(row)
         print(f"run {k + 1}/{args.runs} seed {seed}: "
               + (f"first step {row['first_step_s']:.1f} s after the command started "

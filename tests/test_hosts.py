@@ -271,3 +271,57 @@ def test_the_world_refuses_namespaces_that_cannot_name_the_team():
     for bad in (["/a"], ["/a", "/a"], ["/a", "b"], ["/a", "/b c"]):
         with pytest.raises(MapError):
             robot_namespaces([1, 2], bad)
+
+
+def discovery_servers() -> list[str]:
+    """Command lines of the fast-discovery-server processes on this machine."""
+    found = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+            except OSError:
+                continue
+            if "fast-discovery-server" in cmd:
+                found.append(cmd)
+    return found
+
+
+def test_a_run_through_a_discovery_server_is_the_same_run_and_leaves_no_server(tmp_path):
+    before = discovery_servers()
+    out = tmp_path / "run"
+    r = subprocess.run([str(TRIGRID), "run", "--map", "corridors", "--robots", "4", "--seed",
+                        "2", "--discovery-server", "--out", str(out), "--quiet", "--no-plot"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    direct = engine.run(RunParams(map="corridors", robots=4, seed=2)).summary()
+    assert s["path_lengths"] == direct["path_lengths"]
+    assert s["search_steps"] == direct["search_steps"]
+    # the processes found each other through the server: it ran, on loopback, and is gone
+    params = (out / "params.yaml").read_text()
+    assert "127.0.0.1" not in params  # nothing of the server leaks into the run's parameters
+    log = (out / "logs" / "discovery.log").read_text()
+    assert "UDPv4:[127.0.0.1]:" in log, log  # it listened on loopback only
+    assert discovery_servers() == before
+
+
+def test_without_its_server_a_discovery_server_run_never_comes_up(tmp_path, monkeypatch):
+    """The control for the test above: told to use a server that is not there (a process
+    that listens nowhere), the world and the robots never meet, so the run above found its
+    peers through the server and not through simple discovery."""
+    from trigrid_world import launcher
+    from trigrid_world.errors import RunError
+    from trigrid_world.hosts import Hosting
+    from trigrid_world.progress import ProgressLine
+    from trigrid_world.runners import run_processes
+
+    def no_server(domain: int) -> tuple[list[str], dict[str, str], str]:
+        return ["sleep", "600"], {}, f"127.0.0.1:{launcher.DISCOVERY_PORT + domain}"
+
+    monkeypatch.setattr(launcher, "discovery_server", no_server)
+    params = RunParams(map="corridors", robots=2, seed=2)
+    params = params.resolved(params.world_map())
+    with pytest.raises(RunError, match=r"did not come up within 6 s"):
+        run_processes(params, tmp_path / "run", ProgressLine(quiet=True), 1.0,
+                      hosting=Hosting(ready_timeout=6.0, discovery_server=True))

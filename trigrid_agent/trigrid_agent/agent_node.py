@@ -32,6 +32,9 @@ IDENTITY = {"robot_id": (0, "this robot's id, 1..n (required)", 0, 200),
             "seed": (0, "the run's seed (the robot draws from seed and id)", 0, 2**62)}
 
 
+UNMATCHED_AFTER = 15.0  # s without the world's readers before a robot says so
+
+
 class AgentNode(Node):
     def __init__(self, robot_id: int | None = None, *, context: Context | None = None,
                  namespace: str | None = None, **overrides: object) -> None:
@@ -65,13 +68,22 @@ class AgentNode(Node):
         # steady, not sim time: before the world's first /clock, sim time stands still
         self._ready_timer = self.create_timer(0.2, self._announce,
                                               clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._up_at = time.monotonic()
+        self._said_unmatched = False
+        self.get_logger().info(f"robot {self.robot_id} up; waiting for the world")
         self._announce()
 
     def _announce(self) -> None:
         # READY means: the world's readers of all our topics are matched, so no reply of ours
         # can be dropped for want of discovery (the world checks the other direction).
         pubs = (self._pub_move, self._pub_out, self._pub_state)
-        if any(p.get_subscription_count() < 1 for p in pubs):
+        unmatched = [p.topic_name for p in pubs if p.get_subscription_count() < 1]
+        if unmatched:
+            if not self._said_unmatched and time.monotonic() - self._up_at > UNMATCHED_AFTER:
+                # which way discovery failed, for a robot that never comes up in a big run
+                self._said_unmatched = True
+                self.get_logger().warning(f"no reader of {', '.join(unmatched)} after "
+                                          f"{UNMATCHED_AFTER:.0f} s")
             return
         self._pub_state.publish(convert.status_to_msg(
             RobotStatus(0, self.robot_id, tm.RobotState.READY, False, 0.0, 0.0, 0.0, 0.0, 0.0,

@@ -219,14 +219,19 @@ def hosting_from_args(args: argparse.Namespace, robots: int) -> Hosting:
                          f"{args.ready_timeout}")
     remaps = parse_remaps(args.remap)
     spread = (elsewhere or address or domain is not None or args.ready_timeout is not None
-              or remaps)
+              or remaps or args.discovery_server)
     if spread and (args.engine == "direct" or args.in_process):
-        raise UsageError("--elsewhere, --domain, --dds-address, --ready-timeout and --remap "
-                         "need separate processes (not --engine direct or --in-process)")
+        raise UsageError("--elsewhere, --domain, --dds-address, --ready-timeout, --remap and "
+                         "--discovery-server need separate processes (not --engine direct or "
+                         "--in-process)")
+    if args.discovery_server and address:
+        raise UsageError("--discovery-server is for one host (it listens on loopback): "
+                         "not with --dds-address")
     if args.namespaces and args.engine == "direct":
         raise UsageError("--namespaces is for ROS nodes (not --engine direct)")
     return Hosting(parse_namespaces(args.namespaces, robots), elsewhere or frozenset(),
-                   domain, address, peers, args.ready_timeout or 120.0, remaps)
+                   domain, address, peers, args.ready_timeout or 120.0, remaps,
+                   args.discovery_server)
 
 
 def cmd_agent(args: argparse.Namespace) -> int:
@@ -392,6 +397,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="remap one of the world's topics (repeatable), the other end of a "
                      "remap given to a robot started by hand, e.g. "
                      "/robot_3/observation:=/relay/obs_3")
+    run.add_argument("--discovery-server", action="store_true",
+                     help="DDS discovery through a Fast DDS discovery server on loopback "
+                     "instead of every process meeting every other: for teams of 50-100+")
     run.set_defaults(func=cmd_run)
 
     ag = sub.add_parser("agent", help="start robots of a run whose world runs elsewhere",

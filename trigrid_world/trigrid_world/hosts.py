@@ -58,6 +58,7 @@ class Hosting:
     peers: tuple[str, ...] = ()          # the other hosts' addresses
     ready_timeout: float = 120.0
     remaps: tuple[str, ...] = ()         # the world's topic remaps, FROM:=TO (ROS syntax)
+    discovery_server: bool = False       # a Fast DDS discovery server instead of simple DDS
 
     @property
     def across_hosts(self) -> bool:

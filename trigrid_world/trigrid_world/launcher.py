@@ -71,6 +71,32 @@ def ros_env(domain: int) -> dict[str, str]:
     return dds_env(domain, root / "config" / "fastdds_loopback.xml", "LOCALHOST")
 
 
+DISCOVERY_PORT = 11811  # plus the run's domain id: each run its own discovery server
+
+
+def discovery_server(domain: int) -> tuple[list[str], dict[str, str], str]:
+    """A Fast DDS discovery server for one run on this host, on loopback: (command, what its
+    environment adds, the ROS_DISCOVERY_SERVER value for every other process of the run).
+
+    With a server, each participant discovers the server and, through it, only participants
+    whose topics match its own: a robot learns of the world, not of a hundred other robots
+    and their parameter services (simple discovery: every process meets every other, which
+    is what keeps a 100-process run from coming up). The server binary ships with the Fast
+    DDS wheel but not the search path for its libraries, which the wheels keep beside them.
+    """
+    venv = Path(sys.executable).parent.parent
+    binary = venv / "bin" / "fast-discovery-server"
+    if not binary.exists():
+        raise FileNotFoundError(f"{binary} is missing: run scripts/setup")
+    libs = [venv / "lib",
+            *sorted(venv.glob("lib/python3*/site-packages/ros_rmw_fastrtps_cpp.libs"))]
+    port = DISCOVERY_PORT + domain
+    cmd = [str(binary), "-i", "0", "-l", "127.0.0.1", "-p", str(port)]
+    old = os.environ.get("LD_LIBRARY_PATH")
+    env = {"LD_LIBRARY_PATH": os.pathsep.join([*map(str, libs), *([old] if old else [])])}
+    return cmd, env, f"127.0.0.1:{port}"
+
+
 def agent_parameters(params: RunParams) -> dict[str, object]:
     """The agents' ROS parameters of a resolved run: its seed and its RobotParams."""
     return {"seed": params.seed} | asdict(params.robot_params())
@@ -149,9 +175,13 @@ class ProcessGroup:
 
     def __init__(self) -> None:
         self.procs: dict[str, subprocess.Popen] = {}
+        self.services: set[str] = set()
 
     def start(self, name: str, cmd: list[str], env: dict[str, str], log: Path,
-              stdout: int | None = None, robot: bool = False) -> subprocess.Popen:
+              stdout: int | None = None, robot: bool = False,
+              service: bool = False) -> subprocess.Popen:
+        """Start a child; a `service` (the discovery server) never ends by itself, so it is
+        not waited for, only stopped with the rest."""
         log.parent.mkdir(parents=True, exist_ok=True)
         with log.open("wb") as fh:
             proc = subprocess.Popen(
@@ -161,16 +191,19 @@ class ProcessGroup:
                 preexec_fn=_robot_child if robot else _die_with_parent,
             )
         self.procs[name] = proc
+        if service:
+            self.services.add(name)
         return proc
 
-    def alive(self) -> list[str]:
-        return [n for n, p in self.procs.items() if p.poll() is None]
+    def alive(self, services: bool = True) -> list[str]:
+        return [n for n, p in self.procs.items()
+                if p.poll() is None and (services or n not in self.services)]
 
-    def wait(self, timeout: float) -> bool:
+    def wait(self, timeout: float, services: bool = True) -> bool:
         deadline = time.monotonic() + timeout
-        while self.alive() and time.monotonic() < deadline:
+        while self.alive(services) and time.monotonic() < deadline:
             time.sleep(0.05)
-        return not self.alive()
+        return not self.alive(services)
 
     def signal(self, name: str, sig: int) -> None:
         proc = self.procs.get(name)

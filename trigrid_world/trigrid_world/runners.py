@@ -126,6 +126,7 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
     from .launcher import (
         ProcessGroup,
         agent_command,
+        discovery_server,
         ros_env,
         world_command,
         write_parameter_file,
@@ -145,6 +146,10 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
             env = (host_env(domain, hosting.address, hosting.peers, out) if hosting.address
                    else ros_env(domain))
             logs = out / "logs"
+            if hosting.discovery_server:
+                cmd, extra, address = discovery_server(domain)
+                group.start("discovery", cmd, env | extra, logs / "discovery.log", service=True)
+                env = env | {"ROS_DISCOVERY_SERVER": address}
             for i in range(1, params.robots + 1):
                 if i not in hosting.elsewhere:
                     group.start(f"robot_{i}", agent_command(param_file, i, hosting.namespace(i)),
@@ -174,7 +179,7 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
                     # A robot that dies before the clock starts would keep the world waiting
                     # for ready_timeout: say so now instead.
                     dead = [n for n, p in group.procs.items()
-                            if n != "world" and p.poll() is not None]
+                            if n != "world" and p.poll() is not None]  # the server too
                     if dead:
                         group.stop()
                         log = logs / f"{dead[0]}.log"
@@ -193,7 +198,7 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
             reader.join(timeout=2)
             if not stop and world.poll() == EXIT_USAGE:
                 group.stop()  # the world refused the run: the robots have nothing to wait for
-            elif not stop and not group.wait(10.0):
+            elif not stop and not group.wait(10.0, services=False):
                 group.stop()
             code = world.poll()
     finally:

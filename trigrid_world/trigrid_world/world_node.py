@@ -117,6 +117,7 @@ class WorldNode(Node):
         self._wrong_policy: set[int] = set()
 
         incoming = {}
+        self._subs: dict[str, object] = {}
         for i, ns in self.ns.items():
             incoming |= {topics.move(i, ns): (i, "move"), topics.outbox(i, ns): (i, "outbox"),
                          topics.state(i, ns): (i, "state")}
@@ -124,7 +125,7 @@ class WorldNode(Node):
             self.bag.add_topic(name, type_name(mtype), qos)
             if name in incoming:
                 i, kind = incoming[name]
-                self.create_subscription(
+                self._subs[name] = self.create_subscription(
                     mtype, name, self._receiver(i, kind, name, mtype), qos, raw=True)
             else:
                 self._pubs[name] = self.create_publisher(mtype, name, qos)
@@ -194,7 +195,12 @@ class WorldNode(Node):
                 self._send_step()
             elif now - self._started > self.ready_timeout:
                 missing = sorted(set(self.world.robot_ids) - self._ready)
-                self._fail(f"robots {missing} did not come up within {self.ready_timeout:.0f} s")
+                # which half of discovery failed: did we ever see the robot's state writer?
+                heard = [i for i in missing if self._subs[topics.state(i, self.ns[i])]
+                         .get_publisher_count() > 0]  # type: ignore[attr-defined]
+                self._fail(f"robots {missing} did not come up within {self.ready_timeout:.0f} s"
+                           + (f" (of them, {heard} were discovered but never ready)"
+                              if heard else ""))
             return
         if now - self._step_started > self.step_timeout:
             late = sorted(i for i in self.world.live if len(self._replies.get(i, {})) < 3)
