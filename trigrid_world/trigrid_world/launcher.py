@@ -22,6 +22,7 @@ from pathlib import Path
 
 import yaml
 
+from .errors import RunError
 from .params import RunParams
 
 DOMAIN_RANGE = range(1, 101)  # ids whose DDS ports stay clear of the ephemeral range
@@ -87,7 +88,7 @@ def discovery_server(domain: int) -> tuple[list[str], dict[str, str], str]:
     venv = Path(sys.executable).parent.parent
     binary = venv / "bin" / "fast-discovery-server"
     if not binary.exists():
-        raise FileNotFoundError(f"{binary} is missing: run scripts/setup")
+        raise RunError(f"no Fast DDS discovery server at {binary}: run scripts/setup")
     libs = [venv / "lib",
             *sorted(venv.glob("lib/python3*/site-packages/ros_rmw_fastrtps_cpp.libs"))]
     port = DISCOVERY_PORT + domain
