@@ -10,16 +10,22 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-
-import numpy as np
 
 from .grid import Point
 
+Floats = Sequence[float]
 
-def _rotate(x: np.ndarray, y: np.ndarray, angle: float) -> tuple[np.ndarray, np.ndarray]:
+
+def _rotate(xs: Floats, ys: Floats, angle: float, dx: float = 0.0,
+            dy: float = 0.0) -> tuple[list[float], list[float]]:
+    """R(angle) (x, y) + (dx, dy) for each point. Plain floats, not numpy: fragments hold a
+    few points, where numpy's per-call cost is most of the work; the operations (and so
+    the rounding) are the ones numpy did, in the same order."""
     c, s = math.cos(angle), math.sin(angle)
-    return c * x - s * y, s * x + c * y
+    return ([c * x - s * y + dx for x, y in zip(xs, ys, strict=True)],
+            [s * x + c * y + dy for x, y in zip(xs, ys, strict=True)])
 
 
 @dataclass(frozen=True)
@@ -61,19 +67,31 @@ class Link:
     range: float      # distance to the other robot
     bearing: float    # direction to the other robot
 
+    @functools.cached_property
+    def _other(self) -> Point:
+        """The other robot's position in our frame: the link frame's origin."""
+        return (self.own[0] + self.range * math.cos(self.bearing),
+                self.own[1] + self.range * math.sin(self.bearing))
+
     # Sender side: own frame -> F_(self, other); origin at the other robot.
-    def encode_points(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        px = self.own[0] + self.range * math.cos(self.bearing)
-        py = self.own[1] + self.range * math.sin(self.bearing)
-        return _rotate(np.asarray(x, float) - px, np.asarray(y, float) - py, -self.bearing)
+    def encode_points(self, xs: Floats, ys: Floats) -> tuple[list[float], list[float]]:
+        px, py = self._other
+        return _rotate([x - px for x in xs], [y - py for y in ys], -self.bearing)
+
+    def encode_point(self, x: float, y: float) -> Point:
+        (ex,), (ey,) = self.encode_points((x,), (y,))
+        return ex, ey
 
     def encode_angle(self, a: float) -> float:
         return a - self.bearing
 
     # Receiver side: F_(other, self) -> own frame; the x axis points from the other robot to us.
-    def decode_points(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        rx, ry = _rotate(np.asarray(x, float), np.asarray(y, float), self.bearing + math.pi)
-        return rx + self.own[0], ry + self.own[1]
+    def decode_points(self, xs: Floats, ys: Floats) -> tuple[list[float], list[float]]:
+        return _rotate(xs, ys, self.bearing + math.pi, self.own[0], self.own[1])
+
+    def decode_point(self, x: float, y: float) -> Point:
+        (dx,), (dy,) = self.decode_points((x,), (y,))
+        return dx, dy
 
     def decode_angle(self, a: float) -> float:
         return a + self.bearing + math.pi

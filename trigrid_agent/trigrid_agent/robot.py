@@ -322,9 +322,8 @@ class Robot:
         ledger.last_seq = max(ledger.last_seq, m.seq)
         if m.ack >= 0:
             ledger.acknowledge(m.ack)
-        (qx,), (qy,) = link.decode_points(np.array([m.qx]), np.array([m.qy]))
-        grid = Grid(link.decode_angle(m.theta) % (2 * math.pi), float(qx), float(qy),
-                    self.params.side)
+        qx, qy = link.decode_point(m.qx, m.qy)
+        grid = Grid(link.decode_angle(m.theta) % (2 * math.pi), qx, qy, self.params.side)
         entries: list[tuple[Label, int]] = []
         target = None
         visits: list[tuple[Label, int]] = []
@@ -361,8 +360,8 @@ class Robot:
     def _snap(self, link: Link, xs, ys) -> list[Label | None]:
         """Link-frame points as labels of our grid (None: no vertex within SNAP)."""
         assert self.grid is not None
-        px, py = link.decode_points(np.asarray(xs, dtype=float), np.asarray(ys, dtype=float))
-        return self.grid.snap(px.tolist(), py.tolist(), SNAP)
+        px, py = link.decode_points(xs, ys)
+        return self.grid.snap(px, py, SNAP)
 
     def _fragment(self, link: Link, values: dict[Label, int]) -> ValueFragment:
         if not values:
@@ -373,9 +372,8 @@ class Robot:
         """Labels of our grid as link-frame points (what a receiver decodes)."""
         assert self.grid is not None
         pts = [self.grid.vertex(lb) for lb in labels]
-        xs, ys = link.encode_points(np.array([p[0] for p in pts], dtype=float),
-                                    np.array([p[1] for p in pts], dtype=float))
-        return tuple(xs.tolist()), tuple(ys.tolist())
+        xs, ys = link.encode_points([p[0] for p in pts], [p[1] for p in pts])
+        return tuple(xs), tuple(ys)
 
     def _reply(self, obs: Observation, target: Point, grid_next: Grid) -> StepReply:
         _, links = self._geometry[obs.step]
@@ -400,7 +398,7 @@ class Robot:
                 found = ledger.finds.outgoing(self.finds, obs.step, patience)
                 if found:
                     finds = tuple(zip(*self._encode(link, found), strict=True))
-            (qx,), (qy,) = link.encode_points(np.array([grid_next.qx]), np.array([grid_next.qy]))
+            qx, qy = link.encode_point(grid_next.qx, grid_next.qy)
             declared = None
             if claim is not None:
                 (tx,), (ty,) = self._encode(link, [claim])
