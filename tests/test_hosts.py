@@ -22,7 +22,7 @@ import pytest
 from conftest import TRIGRID
 from trigrid_tools.bagfile import read
 from trigrid_world import engine
-from trigrid_world.launcher import private_domain, ros_env
+from trigrid_world.launcher import private_domain, processes_with, ros_env
 from trigrid_world.params import RunParams
 
 ADDRESSES = {"world": "198.18.1.1", "a": "198.18.2.1", "b": "198.18.3.1"}
@@ -275,16 +275,7 @@ def test_the_world_refuses_namespaces_that_cannot_name_the_team():
 
 def discovery_servers() -> list[str]:
     """Command lines of the fast-discovery-server processes on this machine."""
-    found = []
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode()
-            except OSError:
-                continue
-            if "fast-discovery-server" in cmd:
-                found.append(cmd)
-    return found
+    return sorted(processes_with("fast-discovery-server").values())
 
 
 def test_a_run_through_a_discovery_server_is_the_same_run_and_leaves_no_server(tmp_path):

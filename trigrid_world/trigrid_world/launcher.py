@@ -137,7 +137,11 @@ def agent_command(param_file: Path, robot_id: int, namespace: str | None = None)
 def processes_of(out_dir: Path) -> dict[int, str]:
     """pid -> command line of every process that names a run's output directory: the world
     and the robots get their parameter file from there. Empty once a run has ended cleanly."""
-    needle = str(Path(out_dir).resolve()) + "/"
+    return processes_with(str(Path(out_dir).resolve()) + "/")
+
+
+def processes_with(needle: str) -> dict[int, str]:
+    """pid -> command line of every other process whose command line holds `needle`."""
     found = {}
     for d in Path("/proc").iterdir():
         if not d.name.isdigit() or int(d.name) == os.getpid():
