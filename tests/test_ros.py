@@ -16,6 +16,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from conftest import TRIGRID
+from trigrid_agent import executors
 from trigrid_agent.agent_node import AgentNode
 from trigrid_tools.bagfile import read
 from trigrid_tools.inspect import report
@@ -91,12 +92,36 @@ def test_in_process_run_completes_and_matches_direct_engine(ros_context, tmp_pat
         text = random_map(np.random.default_rng(int(map_name[7:]))).text
         map_name = str(tmp_path / "random.yaml")
         Path(map_name).write_text(text)
-    params = RunParams(map=map_name, robots=robots, seed=seed, **extra)
+    run_nodes(ros_context, tmp_path, RunParams(map=map_name, robots=robots, seed=seed, **extra))
+
+
+@pytest.mark.parametrize("kind,cls", [("single", SingleThreadedExecutor), ("events", None)])
+def test_either_executor_gives_the_direct_engines_run(ros_context, tmp_path, monkeypatch, kind,
+                                                      cls):
+    """The nodes spin in rclpy's C++ EventsExecutor by default (`TRIGRID_EXECUTOR=single`: the
+    SingleThreadedExecutor); which one must not change a run."""
+    monkeypatch.setenv("TRIGRID_EXECUTOR", kind)
+    ex = executors.make(ros_context)
+    assert isinstance(ex, cls) if cls else not isinstance(ex, SingleThreadedExecutor)
+    ex.shutdown()
+    run_nodes(ros_context, tmp_path, RunParams(map="corridors", robots=4, seed=5,
+                                               policy="split"))
+
+
+def test_an_unknown_executor_is_refused(monkeypatch):
+    monkeypatch.setenv("TRIGRID_EXECUTOR", "multi")
+    with pytest.raises(ValueError, match="TRIGRID_EXECUTOR='multi': one of events, single"):
+        executors.make()
+
+
+def run_nodes(ros_context, tmp_path: Path, params: RunParams) -> None:
+    """World and agents as nodes of one executor (the one `executors.make` gives), checked
+    against the direct engine."""
     world = WorldNode(params, tmp_path, context=ros_context)
     resolved = world.params
     agents = [AgentNode(i, context=ros_context, **agent_parameters(resolved))
               for i in world.world.robot_ids]
-    executor = SingleThreadedExecutor(context=ros_context)
+    executor = executors.make(ros_context)
     for n in (world, *agents):
         executor.add_node(n)
     try:

@@ -15,14 +15,13 @@ import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
 from rclpy.exceptions import ParameterException
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
 from trigrid_msgs import msg as tm
 
-from . import convert, topics
+from . import convert, executors, topics
 from .messages import RobotStatus
 from .parameters import declare, declare_all
 from .robot import Robot, RobotParams
@@ -123,6 +122,7 @@ class AgentNode(Node):
 
 
 WORLD_GONE_S = 3.0      # no world on our topics for this long after the start: exit
+WORLD_CHECK_S = 0.2     # how often to look for the world on our topics
 STARTUP_TIMEOUT_S = 300.0
 
 
@@ -139,12 +139,15 @@ def main(argv: list[str] | None = None) -> int:
             rid = node.robot_id
             node.destroy_node()
             node = AgentNode(namespace=topics.namespace(rid))
-        executor = SingleThreadedExecutor()
+        executor = executors.make()
         executor.add_node(node)
-        started = last_seen = time.monotonic()
+        started = last_seen = checked = time.monotonic()
         while rclpy.ok() and not node.finished and not stop:
             executor.spin_once(timeout_sec=0.2)
             now = time.monotonic()
+            if now - checked < WORLD_CHECK_S:
+                continue   # the graph query costs more than a step's work: not every message
+            checked = now
             if node.count_publishers(node._sub_obs.topic_name) > 0:
                 last_seen = now
             elif node.started and now - last_seen > WORLD_GONE_S:

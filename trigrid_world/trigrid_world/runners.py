@@ -70,8 +70,8 @@ def run_in_process(params: RunParams, out: Path, progress: ProgressLine,
     with private_domain() as domain:
         os.environ.update(ros_env(domain))
         import rclpy
-        from rclpy.executors import SingleThreadedExecutor
 
+        from trigrid_agent import executors
         from trigrid_agent.agent_node import AgentNode
 
         from .world_node import WorldNode
@@ -93,7 +93,7 @@ def run_in_process(params: RunParams, out: Path, progress: ProgressLine,
             apar = agent_parameters(params)
             nodes += [AgentNode(i, context=ctx, namespace=world.ns[i], **apar)
                       for i in world.world.robot_ids]
-            executor = SingleThreadedExecutor(context=ctx)
+            executor = executors.make(ctx)
             for n in nodes:
                 executor.add_node(n)
             while not world.finished and not stop:

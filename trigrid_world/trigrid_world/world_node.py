@@ -20,13 +20,12 @@ import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
 from rclpy.exceptions import ParameterException
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.signals import SignalHandlerOptions
 
-from trigrid_agent import convert, topics
+from trigrid_agent import convert, executors, topics
 from trigrid_agent.messages import StepReply
 from trigrid_agent.parameters import declare, declare_all
 from trigrid_agent.signals import StopSignal
@@ -336,7 +335,7 @@ def main(argv: list[str] | None = None) -> int:
             print(json.dumps(world.progress()), flush=True)
 
         node = WorldNode(progress=progress)
-        executor = SingleThreadedExecutor()
+        executor = executors.make()
         executor.add_node(node)
         while rclpy.ok() and not node.finished and not stop:
             executor.spin_once(timeout_sec=0.1)
