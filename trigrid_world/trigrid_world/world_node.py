@@ -248,6 +248,10 @@ class WorldNode(Node):
             for i, r in self._replies.items() if i in self.world.live
         }
         self.world.advance(replies)
+        if not self.world.done:
+            # the robots' next step first: they work on it while we publish this one's
+            # ground truth and scene (the same messages, only sooner for the robots)
+            self._send_step()
         for name, msg in step_messages(self.world, self._visits):
             self._send(name, msg)
         self.bag.flush()  # a world killed now still leaves every finished chunk on disk
@@ -255,8 +259,6 @@ class WorldNode(Node):
             self.progress(self.world)
         if self.world.done:
             self._finish()
-        else:
-            self._send_step()
 
     # ------------------------------------------------------------- the end
     def _finish(self, interrupted: str = "") -> None:
