@@ -2,7 +2,7 @@
 until its first step?
 
     . scripts/env.sh && python bench/startup.py [--robots 50] [--runs 20] [--map office]
-        [--max-steps 20] [--out runs/startup] [--discovery-server]
+        [--max-steps 20] [--out runs/startup] [--discovery-server] [--robots-per-process K]
 
 Each run is `trigrid run` with one process per robot, ended after --max-steps steps (the
 search itself is not what is measured). Per run it reads the world's log: the seconds until
@@ -41,7 +41,7 @@ def one(robots: int, map_name: str, seed: int, max_steps: int, out: Path,
     ready = READY.search(text)
     missing = MISSING.search(text)
     lost = sorted(int(x) for x in missing.group(1).split(",")) if missing else []
-    empty = [i for i in lost if not (out / "logs" / f"robot_{i}.log").read_text().strip()]
+    empty = [i for i in lost if not robot_log(out / "logs", i).read_text().strip()]
     return {"seed": seed, "robots": robots, "ok": ready is not None and r.returncode in (0, 1),
             # from the command's start (every process started and discovered), and from the
             # world node's (the hand-shake alone)
@@ -50,6 +50,18 @@ def one(robots: int, map_name: str, seed: int, max_steps: int, out: Path,
             "exit": r.returncode, "missing": " ".join(map(str, lost)),
             "missing_with_empty_log": " ".join(map(str, empty)),
             "error": (r.stderr.strip().splitlines() or [""])[-1][:200] if not ready else ""}
+
+
+def robot_log(logs: Path, i: int) -> Path:
+    """Robot i's log: its own, or that of the process it shares (robots_<a>-<b>.log)."""
+    own = logs / f"robot_{i}.log"
+    if own.exists():
+        return own
+    for p in logs.glob("robots_*-*.log"):
+        a, b = (int(x) for x in p.stem.split("_")[1].split("-"))
+        if a <= i <= b:
+            return p
+    return own
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -62,6 +74,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="runs/startup")
     ap.add_argument("--discovery-server", action="store_true",
                     help="runs with `trigrid run --discovery-server`")
+    ap.add_argument("--robots-per-process", type=int, default=1, metavar="K",
+                    help="runs with `trigrid run --robots-per-process K`")
     args = ap.parse_args(argv)
     if args.runs < 1 or args.robots < 1 or args.max_steps < 1:
         raise SystemExit("startup.py: --runs, --robots and --max-steps must be at least 1")
@@ -71,8 +85,10 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for k in range(args.runs):
         seed = args.first_seed + k
-        row = one(args.robots, args.map, seed, args.max_steps, out / f"{stamp}-s{seed}",
-                  ("--discovery-server",) if args.discovery_server else ())
+        extra = (("--discovery-server",) if args.discovery_server else ()) + (
+            ("--robots-per-process", str(args.robots_per_process))
+            if args.robots_per_process > 1 else ())
+        row = one(args.robots, args.map, seed, args.max_steps, out / f"{stamp}-s{seed}", extra)
         rows.append(row)
         print(f"run {k + 1}/{args.runs} seed {seed}: "
               + (f"first step {row['first_step_s']:.1f} s after the command started "
@@ -85,7 +101,9 @@ def main(argv: list[str] | None = None) -> int:
         w.writerows(rows)
     ok = [r["first_step_s"] for r in rows if r["ok"]]
     hand = [r["ready_s"] for r in rows if r["ok"]]
-    print(f"{args.robots} robot processes on {args.map}: {len(ok)}/{len(rows)} came up"
+    hosting = (f"{args.robots} robots, {args.robots_per_process} a process"
+               if args.robots_per_process > 1 else f"{args.robots} robot processes")
+    print(f"{hosting} on {args.map}: {len(ok)}/{len(rows)} came up"
           + (f"; first step after the command started: median {statistics.median(ok):.1f} s, "
              f"worst {max(ok):.1f} s (after the world started: median "
              f"{statistics.median(hand):.1f} s, worst {max(hand):.1f} s)" if ok else ""))

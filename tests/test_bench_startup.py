@@ -38,3 +38,22 @@ def test_a_world_log_without_the_clock_is_a_failure(tmp_path, monkeypatch):
     monkeypatch.setattr(bench.subprocess, "run", fake_run)
     row = bench.one(3, "corridors", 0, 3, out)
     assert not row["ok"] and row["missing"] == "2 3" and row["missing_with_empty_log"] == "3"
+
+
+def test_robots_sharing_a_process_have_their_log_found(tmp_path):
+    """With --robots-per-process a robot's lines are in robots_<a>-<b>.log: a missing robot
+    whose shared log is empty is told apart from one whose log has lines."""
+    bench = bench_module("startup")
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    (logs / "robots_1-4.log").write_text("robot 1 up\n")
+    (logs / "robots_5-6.log").write_text("")
+    assert bench.robot_log(logs, 3) == logs / "robots_1-4.log"
+    assert bench.robot_log(logs, 6) == logs / "robots_5-6.log"
+    assert bench.robot_log(logs, 7) == logs / "robot_7.log"
+    r = subprocess.run([sys.executable, str(ROOT / "bench" / "startup.py"), "--robots", "4",
+                        "--runs", "1", "--map", "corridors", "--max-steps", "3",
+                        "--robots-per-process", "2", "--out", str(tmp_path / "b")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "4 robots, 2 a process on corridors: 1/1 came up" in r.stdout

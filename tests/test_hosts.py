@@ -239,6 +239,9 @@ def test_a_robot_remapped_at_one_end_only_never_joins(tmp_path):
     ["--namespaces", "/a,/b,/c", "--engine", "direct"], ["--ready-timeout", "0"],
     ["--remap", "/robot_1/observation"], ["--remap", "observation:=/x"],
     ["--remap", "/robot_1/observation:=/x y"], ["--remap", "/a:=/b", "--in-process"],
+    ["--robots-per-process", "0"], ["--robots-per-process", "4"],
+    ["--robots-per-process", "2", "--in-process"], ["--robots-per-process", "2", "--engine",
+                                                     "direct"],
 ])
 def test_bad_hosting_options_are_one_line_exit_2(tmp_path, args):
     out = tmp_path / "o"
@@ -271,6 +274,46 @@ def test_the_world_refuses_namespaces_that_cannot_name_the_team():
     for bad in (["/a"], ["/a", "/a"], ["/a", "b"], ["/a", "/b c"]):
         with pytest.raises(MapError):
             robot_namespaces([1, 2], bad)
+
+
+def test_robots_sharing_processes_give_the_same_run(tmp_path):
+    """--robots-per-process 4 with 6 robots: two agent processes (robots 1-4 and 5-6), one DDS
+    participant each, and the run of six robot processes (the direct engine's)."""
+    out = tmp_path / "run"
+    r = subprocess.Popen([str(TRIGRID), "run", "--map", "corridors", "--robots", "6", "--seed",
+                          "2", "--policy", "split", "--robots-per-process", "4", "--out",
+                          str(out), "--quiet", "--no-plot"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    agents: set[str] = set()
+    while r.poll() is None:
+        agents |= {c for c in processes_with(str(out.resolve()) + "/").values()
+                   if "agent_node" in c}
+        time.sleep(0.1)
+    stdout, stderr = r.communicate()
+    assert r.returncode == 0, stderr
+    assert len(agents) == 2 and any("--robots 1,2,3,4 " in c for c in agents), agents
+    assert any("--robots 5,6 --namespaces /robot_5,/robot_6 " in c for c in agents), agents
+    s = json.loads((out / "summary.json").read_text())
+    direct = engine.run(RunParams(map="corridors", robots=6, seed=2, policy="split")).summary()
+    for key in ("path_lengths", "search_steps", "consensus_steps", "radio_bytes"):
+        assert s[key] == direct[key], key
+    logs = sorted(p.name for p in (out / "logs").iterdir())
+    assert logs == ["robots_1-4.log", "robots_5-6.log", "world.log"], logs
+    text = (out / "logs" / "robots_1-4.log").read_text()
+    assert all(f"robot {i} up" in text for i in range(1, 5)), text
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--robots", "1,x"], "robot ids, comma-separated"),
+    (["--robots", "1,1"], "distinct positive ids"), (["--robots", "0,1"], "distinct"),
+    (["--robots", "1,2", "--namespaces", "/a"], "one namespace each"),
+    (["--namespaces", "/a"], "--namespaces goes with --robots"),
+])
+def test_bad_hosted_robots_are_one_line_exit_2(args, says):
+    r = subprocess.run([sys.executable, "-m", "trigrid_agent.agent_node", *args, "--ros-args",
+                        "-p", "robot_id:=1"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and says in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
 
 
 def discovery_servers() -> list[str]:

@@ -7,6 +7,7 @@ which are relative names (observation, radio/inbox, ...) and remap like any ROS 
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 from dataclasses import fields
@@ -18,6 +19,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import remove_ros_args
 
 from trigrid_msgs import msg as tm
 
@@ -126,44 +128,86 @@ WORLD_CHECK_S = 0.2     # how often to look for the world on our topics
 STARTUP_TIMEOUT_S = 300.0
 
 
-def main(argv: list[str] | None = None) -> int:
-    stop = StopSignal()
-    rclpy.init(args=argv if argv is not None else sys.argv,
-               signal_handler_options=SignalHandlerOptions.NO)
-    node = None
+def hosted(args: list[str]) -> list[tuple[int, str]]:
+    """(robot id, namespace) of each robot this process hosts, from the arguments before
+    --ros-args: `--robots 1,2,3 [--namespaces /a,/b,/c]`; [] for the usual one robot of the
+    robot_id parameter."""
+    ap = argparse.ArgumentParser(prog="agent_node", exit_on_error=False)
+    ap.add_argument("--robots", help="several robots in this process: their ids, 1,2,3")
+    ap.add_argument("--namespaces", help="their namespaces in the same order "
+                    "(default /robot_<id>)")
     try:
-        node = AgentNode()
-        if node.get_namespace() == "/":
-            # started without a namespace: its topics go under /robot_<id>, as the world
-            # expects by default (a namespace given on the command line always wins)
-            rid = node.robot_id
-            node.destroy_node()
-            node = AgentNode(namespace=topics.namespace(rid))
-        executor = executors.make()
-        executor.add_node(node)
-        started = last_seen = checked = time.monotonic()
-        while rclpy.ok() and not node.finished and not stop:
-            executor.spin_once(timeout_sec=0.2)
-            now = time.monotonic()
-            if now - checked < WORLD_CHECK_S:
-                continue   # the graph query costs more than a step's work: not every message
-            checked = now
-            if node.count_publishers(node._sub_obs.topic_name) > 0:
-                last_seen = now
-            elif node.started and now - last_seen > WORLD_GONE_S:
-                node.get_logger().error("the world is gone: stopping")
-                return 1
-            elif not node.started and now - started > STARTUP_TIMEOUT_S:
-                node.get_logger().error("no world came up: stopping")
-                return 1
-        return stop.exit_code if stop else 0
+        ns = ap.parse_args(args)
+    except argparse.ArgumentError as exc:
+        raise ValueError(str(exc)) from None
+    if ns.robots is None:
+        if ns.namespaces is not None:
+            raise ValueError("--namespaces goes with --robots")
+        return []
+    try:
+        ids = [int(x) for x in ns.robots.split(",")]
+    except ValueError:
+        raise ValueError(f"--robots {ns.robots!r}: robot ids, comma-separated (1,2,3)") from None
+    names = (ns.namespaces.split(",") if ns.namespaces is not None
+             else [topics.namespace(i) for i in ids])
+    if len(names) != len(ids) or len(set(ids)) != len(ids) or min(ids) < 1:
+        raise ValueError(f"--robots {ns.robots!r} --namespaces {ns.namespaces!r}: distinct "
+                         "positive ids, one namespace each")
+    return list(zip(ids, names, strict=True))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """One robot (the robot_id parameter), or with --robots several in one process: a team
+    of 100 is then a handful of DDS participants, not a hundred (each participant discovers
+    every other one), and they share one executor."""
+    argv = list(argv if argv is not None else sys.argv)
+    stop = StopSignal()
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    nodes: list[AgentNode] = []
+    try:
+        for rid, ns in hosted(remove_ros_args(argv)[1:]):
+            nodes.append(AgentNode(rid, namespace=ns))
+        if not nodes:
+            node = AgentNode()
+            if node.get_namespace() == "/":
+                # started without a namespace: its topics go under /robot_<id>, as the world
+                # expects by default (a namespace given on the command line always wins)
+                rid = node.robot_id
+                node.destroy_node()
+                node = AgentNode(namespace=topics.namespace(rid))
+            nodes.append(node)
+        return spin(nodes, stop)
     except (ValueError, ParameterException) as exc:   # bad input: one line, exit 2
         print(f"agent: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     finally:
-        if node is not None:
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+def spin(nodes: list[AgentNode], stop: StopSignal) -> int:
+    """Until every robot here is told the run is over (0), a signal (128 + its number), or
+    the world is gone or never came (1)."""
+    executor = executors.make()
+    for node in nodes:
+        executor.add_node(node)
+    started = last_seen = checked = time.monotonic()
+    while rclpy.ok() and not all(n.finished for n in nodes) and not stop:
+        executor.spin_once(timeout_sec=0.2)
+        now = time.monotonic()
+        if now - checked < WORLD_CHECK_S:
+            continue   # the graph query costs more than a step's work: not every message
+        checked = now
+        if any(n.count_publishers(n._sub_obs.topic_name) > 0 for n in nodes):
+            last_seen = now
+        elif any(n.started for n in nodes) and now - last_seen > WORLD_GONE_S:
+            nodes[0].get_logger().error("the world is gone: stopping")
+            return 1
+        elif not any(n.started for n in nodes) and now - started > STARTUP_TIMEOUT_S:
+            nodes[0].get_logger().error("no world came up: stopping")
+            return 1
+    return stop.exit_code if stop else 0
 
 
 if __name__ == "__main__":

@@ -218,12 +218,16 @@ def hosting_from_args(args: argparse.Namespace, robots: int) -> Hosting:
         raise UsageError(f"--ready-timeout must be between 1 and 3600 s, got "
                          f"{args.ready_timeout}")
     remaps = parse_remaps(args.remap)
+    per = args.robots_per_process
+    if per is not None and not 1 <= per <= robots:
+        raise UsageError(f"--robots-per-process must be between 1 and the {robots} robots, "
+                         f"got {per}")
     spread = (elsewhere or address or domain is not None or args.ready_timeout is not None
-              or remaps or args.discovery_server)
+              or remaps or args.discovery_server or per is not None)
     if spread and (args.engine == "direct" or args.in_process):
-        raise UsageError("--elsewhere, --domain, --dds-address, --ready-timeout, --remap and "
-                         "--discovery-server need separate processes (not --engine direct or "
-                         "--in-process)")
+        raise UsageError("--elsewhere, --domain, --dds-address, --ready-timeout, --remap, "
+                         "--discovery-server and --robots-per-process need separate processes "
+                         "(not --engine direct or --in-process)")
     if args.discovery_server and address:
         raise UsageError("--discovery-server is for one host (it listens on loopback): "
                          "not with --dds-address")
@@ -231,7 +235,7 @@ def hosting_from_args(args: argparse.Namespace, robots: int) -> Hosting:
         raise UsageError("--namespaces is for ROS nodes (not --engine direct)")
     return Hosting(parse_namespaces(args.namespaces, robots), elsewhere or frozenset(),
                    domain, address, peers, args.ready_timeout or 120.0, remaps,
-                   args.discovery_server)
+                   args.discovery_server, per or 1)
 
 
 def cmd_agent(args: argparse.Namespace) -> int:
@@ -400,6 +404,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--discovery-server", action="store_true",
                      help="DDS discovery through a Fast DDS discovery server on loopback "
                      "instead of every process meeting every other: for teams of 50-100+")
+    run.add_argument("--robots-per-process", type=int, metavar="K",
+                     help="host K robots in each agent process (1): fewer DDS participants "
+                     "and processes for big teams; a killed process loses all K")
     run.set_defaults(func=cmd_run)
 
     ag = sub.add_parser("agent", help="start robots of a run whose world runs elsewhere",

@@ -59,6 +59,7 @@ class Hosting:
     ready_timeout: float = 120.0
     remaps: tuple[str, ...] = ()         # the world's topic remaps, FROM:=TO (ROS syntax)
     discovery_server: bool = False       # a Fast DDS discovery server instead of simple DDS
+    robots_per_process: int = 1          # robots sharing one agent process (and participant)
 
     @property
     def across_hosts(self) -> bool:

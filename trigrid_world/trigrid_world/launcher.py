@@ -134,6 +134,15 @@ def agent_command(param_file: Path, robot_id: int, namespace: str | None = None)
             "--params-file", str(param_file)]
 
 
+def agents_command(param_file: Path, robots: list[tuple[int, str]]) -> list[str]:
+    """One process for several robots, (id, namespace) each: one DDS participant and one
+    executor for all of them."""
+    return [sys.executable, "-m", "trigrid_agent.agent_node",
+            "--robots", ",".join(str(i) for i, _ in robots),
+            "--namespaces", ",".join(ns for _, ns in robots),
+            "--ros-args", "--params-file", str(param_file)]
+
+
 def processes_of(out_dir: Path) -> dict[int, str]:
     """pid -> command line of every process that names a run's output directory: the world
     and the robots get their parameter file from there. Empty once a run has ended cleanly."""

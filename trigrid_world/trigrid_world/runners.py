@@ -126,6 +126,7 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
     from .launcher import (
         ProcessGroup,
         agent_command,
+        agents_command,
         discovery_server,
         ros_env,
         world_command,
@@ -150,10 +151,17 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
                 cmd, extra, address = discovery_server(domain)
                 group.start("discovery", cmd, env | extra, logs / "discovery.log", service=True)
                 env = env | {"ROS_DISCOVERY_SERVER": address}
-            for i in range(1, params.robots + 1):
-                if i not in hosting.elsewhere:
+            here = [i for i in range(1, params.robots + 1) if i not in hosting.elsewhere]
+            k = hosting.robots_per_process
+            for ids in (here[j:j + k] for j in range(0, len(here), k)):
+                if len(ids) == 1:
+                    i = ids[0]
                     group.start(f"robot_{i}", agent_command(param_file, i, hosting.namespace(i)),
                                 env, logs / f"robot_{i}.log", robot=True)
+                else:
+                    name = f"robots_{ids[0]}-{ids[-1]}"
+                    cmd = agents_command(param_file, [(i, hosting.namespace(i)) for i in ids])
+                    group.start(name, cmd, env, logs / f"{name}.log", robot=True)
             if hosting.elsewhere:
                 tell_elsewhere(hosting, param_file, domain)
             world = group.start("world", world_command(param_file, hosting.remaps), env,
