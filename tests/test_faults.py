@@ -71,8 +71,9 @@ def test_a_killed_robot_is_marked_lost_and_the_rest_finish(tmp_path, trial):
 
 def test_a_restarted_robot_rejoins(tmp_path):
     out = tmp_path / "run"
-    # 2 robots, seed 0: about 2400 steps, long enough to restart one and see it rejoin
-    proc = start(out, "--map", "paper_like", "--robots", "2", "--seed", "0", "--step-timeout",
+    # 2 robots, seed 0: about 9,900 steps (some 25 s here), long enough to restart one and
+    # see it rejoin (paper_like's 2,400 steps could be over before the new process is up)
+    proc = start(out, "--map", "office", "--robots", "2", "--seed", "0", "--step-timeout",
                  "1.0")
     wait_for_clock(out, proc)
     time.sleep(0.3)

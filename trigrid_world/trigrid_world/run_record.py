@@ -72,10 +72,10 @@ def step_messages(world: World, visits: scene.VisitTracker) -> list[tuple[str, o
     scene."""
     out: list[tuple[str, object]] = [
         (topics.WORLD_STATE, world_state_msg(world)),
-        (scene.SCENE, scene.step_markers(world, visits.new(world)))]
+        (scene.SCENE, scene.step_markers(world, visits.new(world), visits.markers))]
     if world.k % scene.KEYFRAME == 0:   # the latched map again, for live viewers joining late
         out.append((scene.SCENE_MAP, scene.map_markers(world)))
-    out += [(scene.pose_topic(i), p) for i, p in scene.poses(world).items()]
+    out += [(scene.pose_topic(i), p) for i, p in scene.poses(world, visits.poses).items()]
     return out
 
 

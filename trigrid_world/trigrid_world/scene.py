@@ -73,20 +73,35 @@ def map_markers(world: World) -> MarkerArray:
     return MarkerArray(markers=out)
 
 
-def step_markers(world: World, newly_visited: list[tuple[float, float]]) -> MarkerArray:
-    """The scene after the world's latest step (call after `advance`)."""
+def step_markers(world: World, newly_visited: list[tuple[float, float]],
+                 cache: dict[tuple[str, int], Marker] | None = None) -> MarkerArray:
+    """The scene after the world's latest step (call after `advance`).
+
+    With a `cache` (one per run), each robot's sphere and label are built once and updated
+    in place from then on: a message's constructor builds every nested default, which was
+    most of the scene's cost. The caller serialises the array before the next step."""
     k, side = world.k, world.wmap.side
+    cache = {} if cache is None else cache
     out: list[Marker] = []
+    header = _header(k)
     for i in world.robot_ids:
         lost = i not in world.live
         colour = GREY if lost else (STAGE2 if world.stages[i] == SEARCH else STAGE1)
-        m = _marker(k, "robots", i, Marker.SPHERE, 0.35 * side, colour)
         x, y = world.positions[i]
-        m.pose.position = Point(x=float(x), y=float(y), z=0.0)
+        m = cache.get(("robots", i))
+        if m is None:
+            m = cache["robots", i] = _marker(k, "robots", i, Marker.SPHERE, 0.35 * side, colour)
+        m.header, m.color = header, colour
+        m.pose.position.x, m.pose.position.y = float(x), float(y)
         out.append(m)
-        t = _marker(k, "robot_ids", i, Marker.TEXT_VIEW_FACING, 0.4 * side, BLACK)
-        t.pose.position = Point(x=float(x), y=float(y) + 0.35 * side, z=0.2 * side)
-        t.text = str(i)
+        t = cache.get(("robot_ids", i))
+        if t is None:
+            t = cache["robot_ids", i] = _marker(k, "robot_ids", i, Marker.TEXT_VIEW_FACING,
+                                                 0.4 * side, BLACK)
+            t.text = str(i)
+            t.pose.position.z = 0.2 * side
+        t.header = header
+        t.pose.position.x, t.pose.position.y = float(x), float(y) + 0.35 * side
         out.append(t)
     links: list[tuple[float, float]] = []
     for i in sorted(world.live):
@@ -108,24 +123,35 @@ def step_markers(world: World, newly_visited: list[tuple[float, float]]) -> Mark
     return MarkerArray(markers=out)
 
 
-def poses(world: World) -> dict[int, PoseStamped]:
-    """Each live robot's pose in the world frame (heading: its last move's direction)."""
+def poses(world: World, cache: dict[int, PoseStamped] | None = None) -> dict[int, PoseStamped]:
+    """Each live robot's pose in the world frame (heading: its last move's direction); with
+    a `cache`, updated in place like step_markers' robots."""
+    cache = {} if cache is None else cache
     out = {}
+    header = _header(world.k)
     for i in sorted(world.live):
         traj = world.trajectory[i]
         (x0, y0), (x1, y1) = traj[-2] if len(traj) > 1 else traj[-1], traj[-1]
         yaw = math.atan2(y1 - y0, x1 - x0) if (x1, y1) != (x0, y0) else 0.0
-        out[i] = PoseStamped(header=_header(world.k), pose=Pose(
-            position=Point(x=float(x1), y=float(y1), z=0.0),
-            orientation=Quaternion(z=math.sin(yaw / 2), w=math.cos(yaw / 2))))
+        m = cache.get(i)
+        if m is None:
+            m = cache[i] = PoseStamped(pose=Pose(position=Point(), orientation=Quaternion()))
+        m.header = header
+        p, o = m.pose.position, m.pose.orientation
+        p.x, p.y = float(x1), float(y1)
+        o.z, o.w = math.sin(yaw / 2), math.cos(yaw / 2)
+        out[i] = m
     return out
 
 
 class VisitTracker:
-    """What each step adds to the visited set, in world coordinates."""
+    """What each step adds to the visited set, in world coordinates; and the run's cache of
+    markers (see step_markers)."""
 
     def __init__(self) -> None:
         self._seen: set = set()
+        self.markers: dict[tuple[str, int], Marker] = {}
+        self.poses: dict[int, PoseStamped] = {}
 
     def new(self, world: World) -> list[tuple[float, float]]:
         if world.reference is None:
