@@ -1,6 +1,7 @@
 """Wall time per step and memory per robot process of a multi-process ROS run.
 
     . scripts/env.sh && python bench/ros_timing.py [--robots 12] [--map paper_like] [--seed 3]
+        [--robots-per-process K]
 
 Starts `trigrid run` with one process per robot, samples the resident memory (VmRSS) of every
 robot process while it runs, then reads the bag: wall time per step is the time between the
@@ -33,13 +34,16 @@ def main() -> int:
     ap.add_argument("--robots", type=int, default=12)
     ap.add_argument("--map", default="paper_like")
     ap.add_argument("--seed", type=int, default=3)
+    ap.add_argument("--robots-per-process", type=int, default=1, metavar="K",
+                    help="K robots in each agent process (`trigrid run --robots-per-process`)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="trigrid-bench-") as tmp:
         out = Path(tmp) / "run"
         t0 = time.monotonic()
         proc = subprocess.Popen([str(ROOT / "scripts" / "trigrid"), "run", "--map", args.map,
                                  "--robots", str(args.robots), "--seed", str(args.seed),
-                                 "--out", str(out), "--quiet", "--no-plot"],
+                                 "--out", str(out), "--quiet", "--no-plot",
+                                 "--robots-per-process", str(args.robots_per_process)],
                                 stdout=subprocess.PIPE, text=True)
         samples: dict[int, int] = {}
         while proc.poll() is None:
@@ -64,6 +68,8 @@ def main() -> int:
         print(f"peak RSS per robot process: median {statistics.median(vals) / 1024:.1f} MiB, "
               f"min {vals[0] / 1024:.1f} MiB, max {vals[-1] / 1024:.1f} MiB "
               f"({len(vals)} processes)")
+        print(f"memory per robot: {sum(vals) / 1024 / args.robots:.1f} MiB "
+              f"({args.robots_per_process} a process)")
     return 0 if summary["complete"] else 1
 
 
