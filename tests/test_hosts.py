@@ -303,6 +303,19 @@ def test_robots_sharing_processes_give_the_same_run(tmp_path):
     assert all(f"robot {i} up" in text for i in range(1, 5)), text
 
 
+def test_process_groups_are_runs_of_consecutive_robots():
+    from trigrid_world.hosts import Hosting
+    from trigrid_world.runners import process_groups
+
+    assert process_groups(3, Hosting()) == [[1], [2], [3]]
+    assert process_groups(6, Hosting(robots_per_process=4)) == [[1, 2, 3, 4], [5, 6]]
+    # a robot started elsewhere ends a run: robots_1-2, robots_4-5, robots_6-7
+    assert process_groups(7, Hosting(robots_per_process=2, elsewhere=frozenset({3}))) == [
+        [1, 2], [4, 5], [6, 7]]
+    assert process_groups(4, Hosting(robots_per_process=4, elsewhere=frozenset(range(1, 5)))
+                          ) == []
+
+
 @pytest.mark.parametrize("args, says", [
     (["--robots", "1,x"], "robot ids, comma-separated"),
     (["--robots", "1,1"], "distinct positive ids"), (["--robots", "0,1"], "distinct"),

@@ -151,9 +151,7 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
                 cmd, extra, address = discovery_server(domain)
                 group.start("discovery", cmd, env | extra, logs / "discovery.log", service=True)
                 env = env | {"ROS_DISCOVERY_SERVER": address}
-            here = [i for i in range(1, params.robots + 1) if i not in hosting.elsewhere]
-            k = hosting.robots_per_process
-            for ids in (here[j:j + k] for j in range(0, len(here), k)):
+            for ids in process_groups(params.robots, hosting):
                 if len(ids) == 1:
                     i = ids[0]
                     group.start(f"robot_{i}", agent_command(param_file, i, hosting.namespace(i)),
@@ -236,6 +234,21 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
         raise RunError(f"the world exited with code {code} and no summary: "
                          f"{tail[-1] if tail else 'no output'} (logs in {out / 'logs'})")
     return json.loads(summary_path.read_text())
+
+
+def process_groups(robots: int, hosting: Hosting) -> list[list[int]]:
+    """The robots this command starts, hosting.robots_per_process to a process: runs of
+    consecutive ids (a robot started elsewhere ends a run), so a process named
+    robots_<a>-<b> holds exactly the robots a..b."""
+    groups: list[list[int]] = []
+    for i in range(1, robots + 1):
+        if i in hosting.elsewhere:
+            continue
+        if groups and len(groups[-1]) < hosting.robots_per_process and groups[-1][-1] == i - 1:
+            groups[-1].append(i)
+        else:
+            groups.append([i])
+    return groups
 
 
 @contextmanager
