@@ -321,10 +321,14 @@ def test_process_groups_are_runs_of_consecutive_robots():
     (["--robots", "1,1"], "distinct positive ids"), (["--robots", "0,1"], "distinct"),
     (["--robots", "1,2", "--namespaces", "/a"], "one namespace each"),
     (["--namespaces", "/a"], "--namespaces goes with --robots"),
+    (["--robot", "3"], "unknown arguments --robot 3"), (["--robots"], "expected one argument"),
+    (["--robots", "2,3", "--ros-args", "-p", "robot_id:=1"], "no robot_id parameter with it"),
 ])
 def test_bad_hosted_robots_are_one_line_exit_2(args, says):
-    r = subprocess.run([sys.executable, "-m", "trigrid_agent.agent_node", *args, "--ros-args",
-                        "-p", "robot_id:=1"], capture_output=True, text=True, timeout=60)
+    ros = [] if "--ros-args" in args else ["--ros-args", "-p", "robot_id:=1"]
+    with private_domain() as domain:   # a node may be made before the refusal: loopback only
+        r = subprocess.run([sys.executable, "-m", "trigrid_agent.agent_node", *args, *ros],
+                           env=ros_env(domain), capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and says in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
 

@@ -132,14 +132,17 @@ def hosted(args: list[str]) -> list[tuple[int, str]]:
     """(robot id, namespace) of each robot this process hosts, from the arguments before
     --ros-args: `--robots 1,2,3 [--namespaces /a,/b,/c]`; [] for the usual one robot of the
     robot_id parameter."""
-    ap = argparse.ArgumentParser(prog="agent_node", exit_on_error=False)
+    ap = argparse.ArgumentParser(prog="agent_node", exit_on_error=False, allow_abbrev=False)
     ap.add_argument("--robots", help="several robots in this process: their ids, 1,2,3")
     ap.add_argument("--namespaces", help="their namespaces in the same order "
                     "(default /robot_<id>)")
     try:
-        ns = ap.parse_args(args)
+        ns, rest = ap.parse_known_args(args)
     except argparse.ArgumentError as exc:
         raise ValueError(str(exc)) from None
+    if rest:
+        raise ValueError(f"unknown arguments {' '.join(rest)} (ROS arguments go after "
+                         "--ros-args)")
     if ns.robots is None:
         if ns.namespaces is not None:
             raise ValueError("--namespaces goes with --robots")
@@ -165,8 +168,13 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     nodes: list[AgentNode] = []
     try:
-        for rid, ns in hosted(remove_ros_args(argv)[1:]):
+        robots = hosted(remove_ros_args(argv)[1:])
+        if robots and any(a.startswith("robot_id:=") for a in argv):
+            raise ValueError("--robots names the robots: no robot_id parameter with it")
+        for rid, ns in robots:
             nodes.append(AgentNode(rid, namespace=ns))
+            if nodes[-1].robot_id != rid:   # a robot_id parameter would name them all
+                raise ValueError("--robots names the robots: no robot_id parameter with it")
         if not nodes:
             node = AgentNode()
             if node.get_namespace() == "/":
