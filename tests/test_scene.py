@@ -4,6 +4,7 @@ back with the independent rosbags reader and compared with trigrid's own world s
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 from pathlib import Path
 
@@ -65,10 +66,21 @@ def test_poses_are_posestamped_per_robot_in_the_world_frame(bag):
     for i in (1, 2, 3, 4):
         poses = msgs[f"/robot_{i}/pose"]
         assert len(poses) == len(states)
+        turned = 0
+        last = None
         for p, st in zip(poses, states, strict=True):
             assert p.header.frame_id == "world" and p.header.stamp.sec == st.step
             q = st.positions[list(st.robot_ids).index(i)]
             assert (p.pose.position.x, p.pose.position.y) == (q.x, q.y)
+            o = p.pose.orientation
+            if last is not None and (q.x, q.y) != last:     # heading: the move just made
+                yaw = math.atan2(q.y - last[1], q.x - last[0])
+                assert (o.x, o.y) == (0.0, 0.0)
+                assert math.isclose(o.z, math.sin(yaw / 2), abs_tol=1e-12)
+                assert math.isclose(o.w, math.cos(yaw / 2), abs_tol=1e-12)
+                turned += abs(yaw) > 1e-6
+            last = (q.x, q.y)
+        assert turned > 0
 
 
 def test_the_radio_links_are_the_pairs_within_rc(bag):
