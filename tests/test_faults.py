@@ -71,10 +71,13 @@ def test_a_killed_robot_is_marked_lost_and_the_rest_finish(tmp_path, trial):
 
 def test_a_restarted_robot_rejoins(tmp_path):
     out = tmp_path / "run"
-    # 2 robots, seed 0: about 9,900 steps (some 25 s here), long enough to restart one and
-    # see it rejoin (paper_like's 2,400 steps could be over before the new process is up)
-    proc = start(out, "--map", "office", "--robots", "2", "--seed", "0", "--step-timeout",
-                 "1.0")
+    # 2 robots, seed 0, office at a grid side of 0.4 m (about 3,900 vertices): `nearest`
+    # needs some 3,100 steps (about 30 s here), long enough to restart one robot and see it
+    # rejoin, and it completes surely also when the restarted robot starts over with an empty
+    # map (the paper policy's random walk can then outlast max_steps)
+    proc = start(out, "--map", "office", "--robots", "2", "--seed", "0", "--policy", "nearest",
+                 "--side", "0.4", "--sensing-range", "0.4", "--comm-range", "0.8",
+                 "--step-timeout", "1.0")
     wait_for_clock(out, proc)
     time.sleep(0.3)
     world = pid_of(out, "trigrid_world.world_node")
