@@ -97,8 +97,16 @@ def test_a_restarted_robot_rejoins(tmp_path):
         assert back.wait(timeout=15) == 0, "the restarted robot ends with the run"
     finally:
         back.kill()
-    events = [e["event"] for e in report(read(out / "bag"))["events"]]
+    run = read(out / "bag")
+    events = [e["event"] for e in report(run)["events"]]
     assert events == ["robot 2 lost", "robot 2 rejoined"]
+    # the recorded ground truth: robot 2 is lost in every state from its loss up to the one
+    # that says it rejoined, and live from there on
+    lost = [s.lost[1] for s in run.steps]
+    gone = lost.index(True)
+    back_at = next(k for k, s in enumerate(run.steps) if "robot 2 rejoined" in s.events)
+    assert all(lost[gone:back_at]) and not any(lost[back_at:]), (gone, back_at,
+                                                                lost[back_at - 2:back_at + 2])
     summary = json.loads((out / "summary.json").read_text())
     assert summary["complete"] and summary["lost"] == {}
 

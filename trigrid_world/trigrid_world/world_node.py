@@ -248,11 +248,13 @@ class WorldNode(Node):
             for i, r in self._replies.items() if i in self.world.live
         }
         self.world.advance(replies)
+        # This step's ground truth and scene are built now, before the next step starts (it
+        # may let a restarted robot rejoin); they are serialised and published after the
+        # robots have their next step, so that the robots work while we record.
+        recorded = step_messages(self.world, self._visits)
         if not self.world.done:
-            # the robots' next step first: they work on it while we publish this one's
-            # ground truth and scene (the same messages, only sooner for the robots)
             self._send_step()
-        for name, msg in step_messages(self.world, self._visits):
+        for name, msg in recorded:
             self._send(name, msg)
         self.bag.flush()  # a world killed now still leaves every finished chunk on disk
         if self.progress is not None:
