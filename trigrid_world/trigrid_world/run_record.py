@@ -67,15 +67,15 @@ def opening_messages(world: World, params: RunParams) -> list[tuple[str, object]
             (scene.SCENE_MAP, scene.map_markers(world))]
 
 
-def step_messages(world: World, visits: scene.VisitTracker) -> list[tuple[str, object]]:
+def step_messages(world: World, state: scene.SceneState) -> list[tuple[str, object]]:
     """(topic, message) of the world after its latest step: ground truth, then the viewer's
     scene."""
     out: list[tuple[str, object]] = [
         (topics.WORLD_STATE, world_state_msg(world)),
-        (scene.SCENE, scene.step_markers(world, visits.new(world), visits.markers))]
+        (scene.SCENE, scene.step_markers(world, state.new(world), state.markers))]
     if world.k % scene.KEYFRAME == 0:   # the latched map again, for live viewers joining late
         out.append((scene.SCENE_MAP, scene.map_markers(world)))
-    out += [(scene.pose_topic(i), p) for i, p in scene.poses(world, visits.poses).items()]
+    out += [(scene.pose_topic(i), p) for i, p in scene.poses(world, state.poses).items()]
     return out
 
 
@@ -156,7 +156,7 @@ class DirectRecorder:
             self.bag.add_topic(name, type_name(mtype), qos)
         for name, msg in opening_messages(world, params):
             self._write(name, msg)
-        self._visits = scene.VisitTracker()
+        self._scene = scene.SceneState()
 
     def _write(self, name: str, msg: object) -> None:
         data = serialize_message(msg)
@@ -178,7 +178,7 @@ class DirectRecorder:
             self._write(topics.outbox(i), convert.batch_to_msg(r.move.step, i, list(r.outbox)))
             self._write(topics.state(i), convert.status_to_msg(r.status))
             self._write(topics.move(i), convert.move_to_msg(r.move))
-        for name, msg in step_messages(world, self._visits):
+        for name, msg in step_messages(world, self._scene):
             self._write(name, msg)
 
     def close(self, summary: dict) -> None:

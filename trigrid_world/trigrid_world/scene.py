@@ -144,9 +144,10 @@ def poses(world: World, cache: dict[int, PoseStamped] | None = None) -> dict[int
     return out
 
 
-class VisitTracker:
-    """What each step adds to the visited set, in world coordinates; and the run's cache of
-    markers (see step_markers)."""
+class SceneState:
+    """What the scene carries from step to step in one run: the vertices already drawn as
+    visited (`new` gives what a step adds, in world coordinates), and the robots' markers
+    and poses that step_markers and poses update in place."""
 
     def __init__(self) -> None:
         self._seen: set = set()

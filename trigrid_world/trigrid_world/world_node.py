@@ -132,7 +132,7 @@ class WorldNode(Node):
         self.live = live_view(port, self.world.robot_ids, self.ns) if port > 0 else None
         for name, msg in opening_messages(self.world, self.params):
             self._send(name, msg)
-        self._visits = scene.VisitTracker()
+        self._scene = scene.SceneState()
         # steady, not sim time: the world itself moves the step clock forward
         self._timer = self.create_timer(0.05, self._tick,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -251,7 +251,7 @@ class WorldNode(Node):
         # This step's ground truth and scene are built now, before the next step starts (it
         # may let a restarted robot rejoin); they are serialised and published after the
         # robots have their next step, so that the robots work while we record.
-        recorded = step_messages(self.world, self._visits)
+        recorded = step_messages(self.world, self._scene)
         if not self.world.done:
             self._send_step()
         for name, msg in recorded:
