@@ -282,3 +282,28 @@ def test_the_bag_alone_gives_the_summarys_idleness_and_the_picture(tmp_path):
     assert len(idle.labels) == s["vertices"]
     assert cli.main(["inspect", str(out / "bag"), "--plot", str(tmp_path / "p")]) == 0
     assert (tmp_path / "p" / "idleness.png").stat().st_size > 10_000
+
+
+def test_cycle_robots_reach_their_slot_in_time():
+    """A robot heads for the first walk position it can reach before its slot does, and gets
+    there in time: distances go along edges known to be free. (The robot's own map takes
+    unseen edges for free; on a map with walls thinner than a side that made robots aim for
+    positions they reached late, to trail their slot from then on.)"""
+    params = RunParams(map="office", robots=12, seed=2, policy="cycle", mode="patrol",
+                       patrol_steps=100)
+    world, robots = engine.build(params)
+    arrival: dict[int, int] = {}
+    for i, r in robots.items():
+        pol = r.policy
+        plain = pol.choose
+
+        def watched(view, pol=pol, plain=plain, i=i):
+            if i not in arrival and pol.walk and pol.at is not None \
+                    and view.here == pol.walk[pol.at]:
+                arrival[i] = (pol.at - pol.slot(view.step)) % len(pol.walk)
+            return plain(view)
+        pol.choose = watched
+    engine.drive(world, robots)
+    assert sorted(arrival) == sorted(robots)
+    late = {i: a for i, a in arrival.items() if a > len(robots[i].policy.walk) // 2}
+    assert late == {}

@@ -47,6 +47,19 @@ def _free_steps(masks: dict[Label, int]) -> Callable[[Label], list[Label]]:
     return steps
 
 
+def _distances(steps: Callable[[Label], list[Label]], start: Label) -> dict[Label, int]:
+    """Grid distance along free edges from `start` to every vertex joined to it."""
+    dist = {start: 0}
+    queue = deque([start])
+    while queue:
+        u = queue.popleft()
+        for w in steps(u):
+            if w not in dist:
+                dist[w] = dist[u] + 1
+                queue.append(w)
+    return dist
+
+
 def _path(steps: Callable[[Label], list[Label]], start: Label,
           goal: Callable[[Label], bool]) -> list[Label]:
     """The vertices after `start` up to the nearest one that satisfies `goal` (breadth-first,
@@ -130,6 +143,7 @@ class Cycle(Split):
         self.walk: tuple[Label, ...] = ()
         self.walk_of = -1       # the visited count the walk was made for
         self.at: int | None = None  # the walk position the robot stands on or heads for
+        self.steps: Callable[[Label], list[Label]] = lambda u: []  # free edges of the walk's map
 
     def choose(self, view: View) -> Label | None:
         m = view.robot_map
@@ -143,11 +157,12 @@ class Cycle(Split):
                 # some visited vertex's edges have not reached us yet: patrol at random
                 return self.any_neighbour(view)
             masks = {v: view.edges[v] for v in visited}
+            self.steps = _free_steps(masks)
             part = component(masks, view.here)
             self.walk = tour(frozenset((v, masks[v]) for v in part))
             self.walk_of, self.at = m.visited_count, None
         n = len(self.walk)
-        slot = (view.step + (self.me - 1) % self.team * n // self.team) % n
+        slot = self.slot(view.step)
         if self.at is None:
             self.at = self._meeting(view, slot)
         if view.here == self.walk[self.at]:
@@ -157,9 +172,16 @@ class Cycle(Split):
             self.at = (self.at + 1) % n
         return self._towards(view, self.walk[self.at])
 
+    def slot(self, step: int) -> int:
+        """The walk position the robot's slot stands on at `step` of the shared clock."""
+        n = len(self.walk)
+        return (step + (self.me - 1) % self.team * n // self.team) % n
+
     def _meeting(self, view: View, slot: int) -> int:
-        """The first walk position the robot can reach no later than its slot does."""
-        dist, _, _ = paths.search(view.robot_map, view.here, self.blocked, stop_at_first=False)
+        """The first walk position the robot can reach no later than its slot does, along free
+        edges: the robot's own map assumes unseen edges free, and walls thinner than a side
+        would make it aim for positions it cannot reach in time."""
+        dist = _distances(self.steps, view.here)
         n = len(self.walk)
         for lag in range(n):
             j = (slot + lag) % n
@@ -169,13 +191,14 @@ class Cycle(Split):
 
     def _towards(self, view: View, goal: Label) -> Label | None:
         """A step towards `goal`: straight there when it is a neighbour (on the walk it always
-        is), else along a shortest path over the robot's map (joining the walk)."""
+        is), else along a shortest path over free edges (joining the walk)."""
         if goal in view.candidates:
             return goal
-        dist, parent, _ = paths.search(view.robot_map, view.here, self.blocked,
-                                       stop_at_first=False)
-        if goal in dist and goal != view.here:
-            hop = paths.path_to(parent, view.here, goal)[0]
+        if goal != view.here:
+            try:
+                hop = _path(self.steps, view.here, goal.__eq__)[0]
+            except ValueError:   # not joined along free edges: cannot happen on one component
+                hop = None
             if hop in view.candidates:
                 return hop
         return self.any_neighbour(view)
