@@ -6,8 +6,9 @@ out the same closed walk over it (`tour`) with no message sent. Robot i of n own
 stands on walk position (k + (i - 1) L / n) mod L at step k of the shared step clock: n slots
 evenly spaced along the walk of length L, each a vertex a step ahead, so once every robot is
 on its slot each vertex is passed about every L / n steps. A robot joins after its search at
-the first walk position it can reach no later than its slot does, waits there for the slot,
-and from then on walks the walk in order, waiting whenever it is ahead of its slot.
+a walk position near its slot (`_meeting`: the first one it reaches in time, or one a little
+late when that skips less of its arc), waits there if early, and from then on walks the
+walk in order, waiting whenever it is ahead of its slot (a robot that joined late trails it).
 
 The walk goes along free edges only: walls thinner than a side lie between free vertices. A
 robot on a vertex knows which of its six edges are free (it senses them), so each visited
@@ -31,6 +32,7 @@ from . import paths
 from .base import View
 from .split import Split
 
+LATE = 2  # weight of a step late at the meeting point against a step of the walk skipped
 Masks = frozenset[tuple[Label, int]]  # (vertex, 1 + mask of its blocked edges)
 
 
@@ -178,16 +180,24 @@ class Cycle(Split):
         return (step + (self.me - 1) % self.team * n // self.team) % n
 
     def _meeting(self, view: View, slot: int) -> int:
-        """The first walk position the robot can reach no later than its slot does, along free
-        edges: the robot's own map assumes unseen edges free, and walls thinner than a side
-        would make it aim for positions it cannot reach in time."""
+        """Where to join the walk: the position j that balances the arc the robot skips
+        (from its slot's position to j, left to the robot behind: each skipped step costs a
+        vertex one step of the robot behind) against how late it gets there (it then trails
+        its slot for good, and every vertex of its arc waits that much longer, hence twice
+        the weight). On time at j costs only the skip, so the search stops at the first
+        position the robot reaches no later than its slot. Distances go along free edges:
+        the robot's own map takes unseen edges for free, and through walls thinner than a
+        side robots aimed for positions they reached far too late."""
         dist = _distances(self.steps, view.here)
         n = len(self.walk)
-        for lag in range(n):
+        best = (n * LATE, slot)
+        for lag in range(n // 2 + 1):
             j = (slot + lag) % n
-            if dist.get(self.walk[j], n + 1) <= lag:
-                return j
-        return slot
+            d = dist.get(self.walk[j], 2 * n)
+            best = min(best, (max(lag, LATE * (d - lag)), j))
+            if d <= lag:
+                break
+        return best[1]
 
     def _towards(self, view: View, goal: Label) -> Label | None:
         """A step towards `goal`: straight there when it is a neighbour (on the walk it always
