@@ -288,6 +288,29 @@ def test_the_bag_alone_gives_the_summarys_idleness_and_the_picture(tmp_path):
     assert (tmp_path / "p" / "idleness.png").stat().st_size > 10_000
 
 
+def _on_a_ring(here: int, ring: int = 40):
+    """A cycle policy whose walk is a ring of `ring` vertices joined in walk order, standing
+    on walk position `here`."""
+    walk = tuple((i, 0) for i in range(ring))
+    pol = policy.make("cycle", np.random.default_rng(0), 1, 1)
+    pol.walk = walk
+    pol.steps = lambda u: [((u[0] + 1) % ring, 0), ((u[0] - 1) % ring, 0)]
+    view = View(walk[here], (), RobotMap(), Grid(0.0, 0.0, 0.0, 1.0))
+    return pol, view
+
+
+@pytest.mark.parametrize(("here", "slot", "meet"), [
+    (0, 0, 0),     # on its slot: stays on it
+    (10, 0, 4),    # ahead by 10: on time at 5 would leave 5 positions to the robot behind;
+                   # at 4 it skips 4 and comes 2 late (a step late weighs two skipped)
+    (0, 3, 3),     # behind by 3: straight to the slot's position, 3 late, skipping nothing
+    (2, 0, 1),     # ahead by 2: on time at 1 (the cost of skipping 1 beats any lateness)
+])
+def test_cycle_joins_where_skipping_and_lateness_balance(here, slot, meet):
+    pol, view = _on_a_ring(here)
+    assert pol._meeting(view, slot) == meet
+
+
 def test_cycle_robots_reach_their_meeting_point_as_planned():
     """A robot heads for a walk position near its slot and gets there in the time it planned
     for: distances go along edges known to be free. (The robot's own map takes unseen edges
