@@ -201,6 +201,23 @@ def test_the_tour_is_a_closed_walk_through_every_vertex_along_free_edges(cols, r
     assert tour(frozenset(masks.items())) == walk   # a function of the set alone
 
 
+def test_the_tour_is_the_shortest_walk_of_its_starts():
+    """A comb (a spine with dead-end teeth, no free edge between teeth): the walk from the
+    lowest label walks back out of one tooth more than the walk the tour keeps."""
+    from trigrid_agent.policy.cycle import _walk_from
+
+    cells = {(a, 0) for a in range(7)} | {(2 * t, b) for t in range(4) for b in range(1, 4)}
+    masks = {}
+    for u in cells:
+        blocked = sum(1 << i for i, (da, db) in enumerate(NEIGHBOUR_OFFSETS)
+                      if (u[0] + da, u[1] + db) not in cells
+                      or (u[1] > 0 and u[1] + db > 0 and da != 0))   # teeth apart
+        masks[u] = 1 + blocked
+    walk = tour(frozenset(masks.items()))
+    assert set(walk) == cells
+    assert len(walk) < len(_walk_from(masks, min(masks)))
+
+
 def test_the_tour_of_an_open_grid_is_short():
     cells = {(a, b): 1 for a in range(12) for b in range(10)}
     walk = tour(frozenset(cells.items()))

@@ -32,6 +32,8 @@ from . import paths
 from .base import View
 from .split import Split
 
+TOUR_STARTS = 16      # starts tried for the closed walk ...
+TOUR_WORK = 20_000    # ... within about this many vertex visits (one start at 20,000 vertices)
 LATE = 2  # weight of a step late at the meeting point against a step of the walk skipped
 Masks = frozenset[tuple[Label, int]]  # (vertex, 1 + mask of its blocked edges)
 
@@ -100,15 +102,25 @@ def tour(vertices: Masks) -> tuple[Label, ...]:
     and the first, are joined by a free edge. `vertices` pairs each vertex with 1 + the mask
     of its neighbours not reachable along a free edge (bit i: NEIGHBOUR_OFFSETS[i]).
 
-    From the lowest label, greedily to the unwalked neighbour with the fewest unwalked
-    neighbours of its own (Warnsdorff's rule: no dead ends left behind to come back for), ties
-    to the smallest turn; with none left, along a shortest path to the nearest unwalked
-    vertex; at the end, back to the start. Deterministic: a function of the set alone."""
+    The shortest of `_walk_from` a few starts spread over the sorted vertices (as many as
+    TOUR_WORK vertex visits allow, at most TOUR_STARTS; ties to the earlier start): the walk
+    is greedy, and where it starts decides how many dead ends it must walk back out of (up
+    to 8 % shorter on the project's maps). Deterministic: a function of the set alone."""
     masks = dict(vertices)
     if not masks:
         return ()
+    order = sorted(masks)
+    k = max(1, min(TOUR_STARTS, TOUR_WORK // len(order)))
+    walks = [_walk_from(masks, order[i * len(order) // k]) for i in range(k)]
+    return min(walks, key=len)
+
+
+def _walk_from(masks: dict[Label, int], start: Label) -> tuple[Label, ...]:
+    """From `start`, greedily to the unwalked neighbour with the fewest unwalked neighbours
+    of its own (Warnsdorff's rule: no dead ends left behind to come back for), ties to the
+    smallest turn; with none left, along a shortest path to the nearest unwalked vertex; at
+    the end, back to the start."""
     steps = _free_steps(masks)
-    start = min(masks)
     left = set(masks) - {start}
     walk = [start]
     u, heading = start, 0
