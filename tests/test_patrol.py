@@ -305,27 +305,38 @@ def test_the_bag_alone_gives_the_summarys_idleness_and_the_picture(tmp_path):
     assert (tmp_path / "p" / "idleness.png").stat().st_size > 10_000
 
 
-def _on_a_ring(here: int, ring: int = 40):
-    """A cycle policy whose walk is a ring of `ring` vertices joined in walk order, standing
-    on walk position `here`."""
+def _on_a_ring(here: int, visits: dict[int, int], step: int = 100, ring: int = 40):
+    """Robot 1 of 2 on a walk that is a ring of `ring` vertices joined in walk order, standing
+    on walk position `here` at `step`, knowing the last visits `visits` (walk position: step)."""
     walk = tuple((i, 0) for i in range(ring))
-    pol = policy.make("cycle", np.random.default_rng(0), 1, 1)
+    pol = policy.make("cycle", np.random.default_rng(0), 1, 2)
     pol.walk = walk
     pol.steps = lambda u: [((u[0] + 1) % ring, 0), ((u[0] - 1) % ring, 0)]
-    view = View(walk[here], (), RobotMap(), Grid(0.0, 0.0, 0.0, 1.0))
+    view = View(walk[here], (), RobotMap(), Grid(0.0, 0.0, 0.0, 1.0), step=step,
+                visits={walk[x]: k for x, k in visits.items()})
     return pol, view
 
 
-@pytest.mark.parametrize(("here", "slot", "meet"), [
-    (0, 0, 0),     # on its slot: stays on it
-    (10, 0, 4),    # ahead by 10: on time at 5 would leave 5 positions to the robot behind;
-                   # at 4 it skips 4 and comes 2 late (a step late weighs two skipped)
-    (0, 3, 3),     # behind by 3: straight to the slot's position, 3 late, skipping nothing
-    (2, 0, 1),     # ahead by 2: on time at 1 (the cost of skipping 1 beats any lateness)
-])
-def test_cycle_joins_where_skipping_and_lateness_balance(here, slot, meet):
-    pol, view = _on_a_ring(here)
-    assert pol._meeting(view, slot) == meet
+def test_cycle_joins_where_its_first_lap_waits_least():
+    """Its first lap is the 20 walk positions from its slot's (0); the robot stands on 4."""
+    # the positions it would skip were visited a moment ago, those ahead long ago: it joins
+    # on time at 2 (the two it skips can wait for the robot behind)
+    pol, view = _on_a_ring(4, {x: 99 for x in range(4)})
+    assert pol._meeting(view, 0) == 2
+    # the other way round: it goes back to its slot's position, 4 steps late, skipping none
+    pol, view = _on_a_ring(4, {x: 99 for x in range(4, 40)})
+    assert pol._meeting(view, 0) == 0
+    # standing on its slot's position: it stays, whatever it knows
+    pol, view = _on_a_ring(7, {})
+    assert pol._meeting(view, 7) == 7
+
+
+def test_cycle_shares_last_visits_until_it_has_joined():
+    pol, _ = _on_a_ring(0, {})
+    pol.at = None
+    assert pol.uses_visits
+    pol.at = 3
+    assert not pol.uses_visits
 
 
 def test_cycle_robots_reach_their_meeting_point_as_planned():

@@ -6,9 +6,10 @@ out the same closed walk over it (`tour`) with no message sent. Robot i of n own
 stands on walk position (k + (i - 1) L / n) mod L at step k of the shared step clock: n slots
 evenly spaced along the walk of length L, each a vertex a step ahead, so once every robot is
 on its slot each vertex is passed about every L / n steps. A robot joins after its search at
-a walk position near its slot (`_meeting`: the first one it reaches in time, or one a little
-late when that skips less of its arc), waits there if early, and from then on walks the
-walk in order, waiting whenever it is ahead of its slot (a robot that joined late trails it).
+a walk position near its slot (`_meeting`: the one that keeps the worst idleness of its first
+lap lowest, by the last visits it knows of), waits there if early, and from then on walks
+the walk in order, waiting whenever it is ahead of its slot (a robot that joined late trails
+it). Last visits travel over the radio (`RadioMessage.visits`) until the robot has joined.
 
 The walk goes along free edges only: walls thinner than a side lie between free vertices. A
 robot on a vertex knows which of its six edges are free (it senses them), so each visited
@@ -34,7 +35,6 @@ from .split import Split
 
 TOUR_STARTS = 16      # starts tried for the closed walk ...
 TOUR_WORK = 20_000    # ... within about this many vertex visits (one start at 20,000 vertices)
-LATE = 2  # weight of a step late at the meeting point against a step of the walk skipped
 Masks = frozenset[tuple[Label, int]]  # (vertex, 1 + mask of its blocked edges)
 
 
@@ -191,25 +191,40 @@ class Cycle(Split):
         n = len(self.walk)
         return (step + (self.me - 1) % self.team * n // self.team) % n
 
+    @property
+    def uses_visits(self) -> bool:  # type: ignore[override]
+        """Last visits travel over the radio until the robot has joined the walk: `_meeting`
+        reads them once, and sharing them while patrolling would add a raise per robot and
+        step for nothing."""
+        return getattr(self, "at", None) is None
+
     def _meeting(self, view: View, slot: int) -> int:
-        """Where to join the walk: the position j that balances the arc the robot skips
-        (from its slot's position to j, left to the robot behind: each skipped step costs a
-        vertex one step of the robot behind) against how late it gets there (it then trails
-        its slot for good, and every vertex of its arc waits that much longer, hence twice
-        the weight). On time at j costs only the skip, so the search stops at the first
-        position the robot reaches no later than its slot. Distances go along free edges:
-        the robot's own map takes unseen edges for free, and through walls thinner than a
-        side robots aimed for positions they reached far too late."""
+        """Where to join the walk: the position j of the robot's first lap (the L / n
+        positions from its slot's) that keeps the largest idleness over that lap lowest, from
+        the last visits the robot knows of (a vertex it knows no visit of counts as visited
+        at step 0). The part of the lap before j is skipped: it waits for the robot behind,
+        L / n steps more. From j on the robot visits it, late by however much later than its
+        slot it reaches j; a late robot trails its slot for good, so lateness counts twice.
+        Distances go along free edges: the robot's own map takes unseen edges for free, and
+        through walls thinner than a side robots aimed for positions they reached far too
+        late."""
         dist = _distances(self.steps, view.here)
         n = len(self.walk)
-        best = (n * LATE, slot)
-        for lag in range(n // 2 + 1):
+        arc = max(1, n // self.team)
+        idle = [view.step - view.visits.get(self.walk[(slot + x) % n], 0) + x
+                for x in range(arc)]
+        skipped = [0] * (arc + 1)                   # worst idleness of the first x, skipped
+        for x in range(arc):
+            skipped[x + 1] = max(skipped[x], idle[x] + arc)
+        mine = [0] * (arc + 1)                      # worst idleness from x on, visited
+        for x in range(arc - 1, -1, -1):
+            mine[x] = max(mine[x + 1], idle[x])
+        best = (float("inf"), 0, slot)             # ties to the smaller lag
+        for lag in range(arc):
             j = (slot + lag) % n
-            d = dist.get(self.walk[j], 2 * n)
-            best = min(best, (max(lag, LATE * (d - lag)), j))
-            if d <= lag:
-                break
-        return best[1]
+            late = max(0, dist.get(self.walk[j], 2 * n) - lag)
+            best = min(best, (max(skipped[lag], mine[lag] + late) + late, lag, j))
+        return best[2]
 
     def _towards(self, view: View, goal: Label) -> Label | None:
         """A step towards `goal`: straight there when it is a neighbour (on the walk it always
