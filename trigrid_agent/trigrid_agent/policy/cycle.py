@@ -82,18 +82,11 @@ def _path(steps: Callable[[Label], list[Label]], start: Label,
     raise ValueError("the vertices are not connected along free edges")
 
 
-def component(masks: dict[Label, int], start: Label) -> set[Label]:
+def component(steps: Callable[[Label], list[Label]], start: Label) -> set[Label]:
     """The vertices joined to `start` along free edges. T^ is joined to the robots' vertices
     at the end of stage 1, so a robot that ended stage 1 in a pocket (a room whose only
     edges to the rest are blocked) patrols the pocket: its T^ part is all it can reach."""
-    steps = _free_steps(masks)
-    seen, todo = {start}, [start]
-    while todo:
-        for w in steps(todo.pop()):
-            if w not in seen:
-                seen.add(w)
-                todo.append(w)
-    return seen
+    return set(_distances(steps, start))
 
 
 @lru_cache(maxsize=8)
@@ -172,7 +165,7 @@ class Cycle(Split):
                 return self.any_neighbour(view)
             masks = {v: view.edges[v] for v in visited}
             self.steps = _free_steps(masks)
-            part = component(masks, view.here)
+            part = component(self.steps, view.here)
             self.walk = tour(frozenset((v, masks[v]) for v in part))
             self.walk_of, self.at = m.visited_count, None
         n = len(self.walk)
