@@ -6,6 +6,7 @@ the independent `rosbags` library reads in full.
 
 import json
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -112,6 +113,39 @@ def test_an_unknown_executor_is_refused(monkeypatch):
     monkeypatch.setenv("TRIGRID_EXECUTOR", "multi")
     with pytest.raises(ValueError, match="TRIGRID_EXECUTOR='multi': one of events, single"):
         executors.make()
+
+
+ROBOT_IMPORTS = """
+import json, sys
+from trigrid_agent import agent_node
+if sys.argv[1] == "skip":
+    agent_node.skip_unused_imports()
+import hashlib, rclpy
+rclpy.init()
+node = agent_node.AgentNode(1, namespace="/robot_1")   # its publishers and its Robot's rng
+print(json.dumps({"lark": "lark" in sys.modules, "_hashlib": bool(sys.modules.get("_hashlib")),
+                  "sha256": hashlib.sha256(b"trigrid").hexdigest()[:8],
+                  "draw": float(node.robot.rng.uniform())}))
+node.destroy_node()
+rclpy.shutdown()
+"""
+
+
+@pytest.mark.parametrize("skip", [True, False])
+def test_a_robot_process_does_without_the_code_generator_and_openssl(skip):
+    """`agent_node.main` keeps rosidl's code generator (lark) and OpenSSL (_hashlib) out of
+    the robot process; the control without it shows both are otherwise loaded, and the
+    robot's draws and hashlib's digests are the same either way."""
+    from trigrid_world.launcher import private_domain, ros_env
+
+    with private_domain() as domain:
+        out = subprocess.run([sys.executable, "-c", ROBOT_IMPORTS, "skip" if skip else "keep"],
+                             env=ros_env(domain), capture_output=True, text=True, timeout=60,
+                             check=True).stdout
+    got = json.loads(out.strip().splitlines()[-1])
+    assert got["lark"] is not skip and got["_hashlib"] is not skip
+    assert got["sha256"] == "754762bf"
+    assert got["draw"] == float(np.random.default_rng([0, 1]).uniform())
 
 
 def run_nodes(ros_context, tmp_path: Path, params: RunParams) -> None:

@@ -159,10 +159,28 @@ def hosted(args: list[str]) -> list[tuple[int, str]]:
     return list(zip(ids, names, strict=True))
 
 
+UNUSED_IMPORTS = ("rosidl_generator_py.generate_py_impl", "_hashlib")
+
+
+def skip_unused_imports() -> None:
+    """Keep two imports no robot uses out of this process: about 6 MiB of resident memory
+    in each of a run's robot processes.
+
+    The first publisher imports rosidl_generator_py for its import_type_support, and that
+    package's __init__ also imports the code generator (rosidl_parser, lark); numpy.random
+    imports secrets -> hmac -> _hashlib, which maps OpenSSL's libcrypto. Both imports are
+    guarded by `except ImportError` (hashlib falls back to its built-in digests), and a None
+    entry in sys.modules makes them raise one. A process that has loaded one keeps it.
+    """
+    for name in UNUSED_IMPORTS:
+        sys.modules.setdefault(name, None)
+
+
 def main(argv: list[str] | None = None) -> int:
     """One robot (the robot_id parameter), or with --robots several in one process: a team
     of 100 is then a handful of DDS participants, not a hundred (each participant discovers
     every other one), and they share one executor."""
+    skip_unused_imports()
     argv = list(argv if argv is not None else sys.argv)
     stop = StopSignal()
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
