@@ -15,6 +15,12 @@ starts for every policy: stage 1 does not depend on the policy) and writes, in -
     policies.png   per map, median lb_ratio against n, one line per policy
     maps/          the random maps' YAML, so the figures can be reproduced without this script
 
+Beside the policies, every table has an `omniscient` column: not a policy but a yardstick,
+the steps of a plan that knows T^ and every robot's vertex at the first stage-2 step and has
+no radio limit (trigrid_tools/omniscient.py: one closed walk cut into n pieces). The lower
+bound is out of reach even for it; how far above it that plan lands says how much of a
+policy's lb_ratio any team would pay, and how much is the policy's own.
+
 An incomplete run (max_steps reached) counts as infinitely long in the medians, so a policy
 that fails often cannot look good; cells whose median is incomplete show as "inc.".
 Defaults: every embedded map and random-1..3, n in {1, 2, 4, 8, 12, 16, 20}, 20 seeds, every
@@ -31,8 +37,12 @@ import math
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from trigrid_world.params import RunParams
 
 ROBOTS = (1, 2, 4, 8, 12, 16, 20)
 RANDOM_MAPS = ("random-1", "random-2", "random-3")
@@ -41,6 +51,7 @@ COLUMNS = ["map", "policy", "robots", "seed", "vertices", "consensus_steps", "se
            "complete", "lower_bound", "lb_ratio", "radio_bytes_per_robot_step", "end_reason",
            "wall_time_s"]
 SKIPPED = "skipped: "  # end_reason of a team that cannot be placed on the map
+OMNISCIENT = "omniscient"  # the reference column: a plan that knows T^ (trigrid_tools.omniscient)
 
 
 # ------------------------------------------------------------------- maps
@@ -103,12 +114,34 @@ def one(task: tuple[str, str, str, int, int, int]) -> dict:
     row: dict = {"map": name, "policy": policy, "robots": n, "seed": seed}
     t0 = time.monotonic()
     try:
-        s = engine.run(RunParams(map=spec, robots=n, seed=seed, policy=policy,
-                                 max_steps=max_steps)).summary()
+        if policy == OMNISCIENT:
+            s = omniscient(RunParams(map=spec, robots=n, seed=seed, max_steps=max_steps))
+        else:
+            s = engine.run(RunParams(map=spec, robots=n, seed=seed, policy=policy,
+                                     max_steps=max_steps)).summary()
     except MapError as exc:
         return row | {"complete": False, "end_reason": SKIPPED + str(exc)}
     return row | {k: s.get(k) for k in COLUMNS[4:-1]} | {
         "wall_time_s": round(time.monotonic() - t0, 3)}
+
+
+def omniscient(params: RunParams) -> dict:
+    """The reference row: stage 1 as in every run (it does not depend on the policy), then
+    `omniscient.cover_steps` from the robots' vertices of T^ instead of a search."""
+    from trigrid_tools.omniscient import cover_steps, edge_masks
+    from trigrid_world import engine
+    from trigrid_world.world import lb_ratio
+
+    world, robots = engine.build(params)
+    while not world.vertices and not world.done:
+        engine.step(world, robots)
+    if not world.vertices:
+        return {"complete": False, "end_reason": world.end_reason}
+    steps = cover_steps(edge_masks(world.wmap, world.reference, world.vertices),
+                        world.search_starts)
+    return {"vertices": len(world.vertices), "consensus_steps": world.consensus_steps,
+            "search_steps": steps, "complete": True, "lower_bound": world.lower_bound,
+            "lb_ratio": lb_ratio(steps, world.lower_bound), "end_reason": "reference"}
 
 
 def run_all(tasks: list[tuple], csv_path: Path, jobs: int, quiet: bool) -> tuple[list[dict], int]:
@@ -186,7 +219,9 @@ def markdown(table: list[dict], policies: list[str], seeds: int) -> str:
     for p in policies:
         head += [f"{p} steps", f"{p} lb_ratio"] + ([f"{p} ÷ paper"] if p != "paper" else [])
     lines = [f"Median stage-2 steps, median lb_ratio (search_steps / lower bound) and the ratio "
-             f"of median steps to paper's; {seeds} seeds per cell, the same for every policy.",
+             f"of median steps to paper's; {seeds} seeds per cell, the same for every policy. "
+             f"`{OMNISCIENT}` is no policy: a plan that knows T^ and where every robot stands "
+             "(one closed walk cut into n pieces), the yardstick for what any team needs.",
              "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     keys = sorted({(c["map"], c["robots"]) for c in table},
                   key=lambda k: (list(dict.fromkeys(c["map"] for c in table)).index(k[0]), k[1]))
@@ -233,8 +268,10 @@ def picture(table: list[dict], maps: list[str], policies: list[str], path: Path)
                           key=lambda c: c["robots"])
             ys = [c["median_lb_ratio"] if math.isfinite(c["median_lb_ratio"]) else np.nan
                   for c in mine]
-            ax.plot([c["robots"] for c in mine], ys, marker="o", ms=3,
-                    color=plt.get_cmap("tab10")(j % 10), label=p)
+            style = (dict(color="black", ls=":", marker="s", label="omniscient (knows T^)")
+                     if p == OMNISCIENT else
+                     dict(color=plt.get_cmap("tab10")(j % 10), marker="o", label=p))
+            ax.plot([c["robots"] for c in mine], ys, ms=3, **style)
         ax.axhline(1.0, color="black", lw=0.8, ls="--")
         ax.axhline(2.0, color="gray", lw=0.6, ls=":")
         ax.set_yscale("log")
@@ -303,8 +340,9 @@ def main(argv: list[str] | None = None) -> int:
     meta_path.write_text(json.dumps(meta, indent=2) + "\n")
     # paper's cells are the yardstick: run them even when not asked to compare against
     run_policies = policies if "paper" in policies else ["paper", *policies]
+    policies = [*policies, OMNISCIENT]
     tasks = [(name, spec, p, n, s, args.max_steps) for n in robots for name, spec in specs.items()
-             for p in run_policies for s in range(args.seeds)]
+             for p in [*run_policies, OMNISCIENT] for s in range(args.seeds)]
     t0 = time.monotonic()
     rows, ran = run_all(tasks, out / "runs.csv", args.jobs, args.quiet)
     table = cells(rows, list(specs), robots, policies)

@@ -361,7 +361,7 @@ def test_cycle_robots_reach_their_meeting_point_as_planned():
             fresh = pol.at is None
             out = plain(view)
             if fresh and pol.at is not None and i not in planned:
-                planned[i] = (view.step, cycle._distances(pol.steps, view.here)[pol.walk[pol.at]])
+                planned[i] = (view.step, cycle.distances(pol.steps, view.here)[pol.walk[pol.at]])
             return out
         pol.choose = watched
     engine.drive(world, robots)

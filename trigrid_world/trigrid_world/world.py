@@ -241,6 +241,7 @@ class World:
         self.vertices: set[Label] = set()         # T^
         self.farthest = 0                         # e: grid steps from the team to T^'s far end
         self.lower_bound: int | None = None       # no search can take fewer steps
+        self.search_starts: list[Label] = []      # the live robots' vertices of T^ then
         self.visited: set[Label] = set()
         self.visits: dict[int, set[Label]] = {i: set() for i in self.robot_ids}
         self.first_visits: dict[int, int] = {i: 0 for i in self.robot_ids}
@@ -543,6 +544,8 @@ class World:
         self.reference = ref
         dist = vertex_distances(self.wmap, ref, [self.positions[i] for i in sorted(self.live)])
         self.vertices = set(dist)
+        self.search_starts = [v for v in (standing_on(ref, self.positions[i])
+                                          for i in sorted(self.live)) if v in dist]
         self.farthest = max(dist.values(), default=0)
         self.lower_bound = lower_bound(len(dist), len(self.live), self.farthest)
         if self.config.targets and not self.wmap.targets:

@@ -38,7 +38,7 @@ TOUR_WORK = 20_000    # ... within about this many vertex visits (one start at 2
 Masks = frozenset[tuple[Label, int]]  # (vertex, 1 + mask of its blocked edges)
 
 
-def _free_steps(masks: dict[Label, int]) -> Callable[[Label], list[Label]]:
+def free_steps(masks: dict[Label, int]) -> Callable[[Label], list[Label]]:
     """The neighbours of a vertex along free edges: both ends must say the edge is free."""
     def steps(u: Label) -> list[Label]:
         out = []
@@ -51,7 +51,7 @@ def _free_steps(masks: dict[Label, int]) -> Callable[[Label], list[Label]]:
     return steps
 
 
-def _distances(steps: Callable[[Label], list[Label]], start: Label) -> dict[Label, int]:
+def distances(steps: Callable[[Label], list[Label]], start: Label) -> dict[Label, int]:
     """Grid distance along free edges from `start` to every vertex joined to it."""
     dist = {start: 0}
     queue = deque([start])
@@ -86,7 +86,7 @@ def component(steps: Callable[[Label], list[Label]], start: Label) -> set[Label]
     """The vertices joined to `start` along free edges. T^ is joined to the robots' vertices
     at the end of stage 1, so a robot that ended stage 1 in a pocket (a room whose only
     edges to the rest are blocked) patrols the pocket: its T^ part is all it can reach."""
-    return set(_distances(steps, start))
+    return set(distances(steps, start))
 
 
 @lru_cache(maxsize=8)
@@ -113,7 +113,7 @@ def _walk_from(masks: dict[Label, int], start: Label) -> tuple[Label, ...]:
     of its own (Warnsdorff's rule: no dead ends left behind to come back for), ties to the
     smallest turn; with none left, along a shortest path to the nearest unwalked vertex; at
     the end, back to the start."""
-    steps = _free_steps(masks)
+    steps = free_steps(masks)
     left = set(masks) - {start}
     walk = [start]
     u, heading = start, 0
@@ -164,7 +164,7 @@ class Cycle(Split):
                 # some visited vertex's edges have not reached us yet: patrol at random
                 return self.any_neighbour(view)
             masks = {v: view.edges[v] for v in visited}
-            self.steps = _free_steps(masks)
+            self.steps = free_steps(masks)
             part = component(self.steps, view.here)
             self.walk = tour(frozenset((v, masks[v]) for v in part))
             self.walk_of, self.at = m.visited_count, None
@@ -201,7 +201,7 @@ class Cycle(Split):
         Distances go along free edges: the robot's own map takes unseen edges for free, and
         through walls thinner than a side robots aimed for positions they reached far too
         late."""
-        dist = _distances(self.steps, view.here)
+        dist = distances(self.steps, view.here)
         n = len(self.walk)
         arc = max(1, n // self.team)
         idle = [view.step - view.visits.get(self.walk[(slot + x) % n], 0) + x
