@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point as PointMsg
 from std_msgs.msg import Header
@@ -46,13 +48,18 @@ def observation_to_msg(o: Observation) -> tm.Observation:
             tm.Neighbour(id=n.id, range=n.range, bearing=n.bearing, bearing_valid=n.bearing_valid)
             for n in o.neighbours
         ],
-        sensed=[
-            tm.SensedVertex(position=point(s.x, s.y), free=s.free, reachable=s.reachable)
-            for s in o.sensed
-        ],
+        sensed=[_sensed_msg(s) for s in o.sensed],
         finished=o.finished,
         targets=[point(x, y) for x, y in o.targets],
     )
+
+
+@functools.lru_cache(maxsize=1 << 16)
+def _sensed_msg(s: SensedVertex) -> tm.SensedVertex:
+    """One message object per sensed value: the world senses from a cache, so the same
+    values come back step after step, and a message in an outgoing one is only read (when
+    it is serialised), never changed."""
+    return tm.SensedVertex(position=point(s.x, s.y), free=s.free, reachable=s.reachable)
 
 
 def observation_from_msg(m: tm.Observation) -> Observation:

@@ -26,7 +26,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.signals import SignalHandlerOptions
 
 from trigrid_agent import convert, executors, topics
-from trigrid_agent.messages import StepReply
+from trigrid_agent.messages import RadioMessage, StepReply
 from trigrid_agent.parameters import declare, declare_all
 from trigrid_agent.signals import StopSignal
 from trigrid_msgs import msg as tm
@@ -114,6 +114,9 @@ class WorldNode(Node):
         self._running = False
         self._rejoining: set[int] = set()
         self._wrong_policy: set[int] = set()
+        # each step's outbox messages as they came, by the identity of their core twins: the
+        # relay hands a message on as it is instead of building it again
+        self._carried: dict[int, dict[int, tuple[RadioMessage, tm.RadioMessage]]] = {}
 
         incoming = {}
         self._subs: dict[str, object] = {}
@@ -232,9 +235,27 @@ class WorldNode(Node):
         for i in sorted(self.world.live):
             obs = convert.observation_to_msg(self.world.observation(i))
             ns = self.ns[i]
-            self._send(topics.inbox(i, ns),
-                       convert.batch_to_msg(self.world.k, i, self.world.inbox(i)))
+            self._send(topics.inbox(i, ns), self._inbox(i))
             self._send(topics.observation(i, ns), obs)
+        for k in [k for k in self._carried if k < self.world.k - 1 - self.world.config.comm_delay]:
+            del self._carried[k]   # due by now: delivered, or lost to range or loss
+
+    def _outbox(self, batch: tm.RadioBatch) -> tuple[RadioMessage, ...]:
+        carried = self._carried.setdefault(self.world.k, {})
+        out = []
+        for m in batch.messages:
+            r = convert.radio_from_msg(m)
+            carried[id(r)] = (r, m)
+            out.append(r)
+        return tuple(out)
+
+    def _inbox(self, i: int) -> tm.RadioBatch:
+        """Robot i's mail this step, each message as its sender's outbox carried it."""
+        msgs = []
+        for r in self.world.inbox(i):
+            sent = self._carried.get(r.seq, {}).get(id(r))
+            msgs.append(sent[1] if sent is not None and sent[0] is r else convert.radio_to_msg(r))
+        return tm.RadioBatch(step=self.world.k, robot_id=i, messages=msgs)
 
     def _maybe_advance(self) -> None:
         if any(len(self._replies.get(i, {})) < 3 for i in self.world.live):
@@ -242,7 +263,7 @@ class WorldNode(Node):
         replies = {
             i: StepReply(
                 convert.move_from_msg(r["move"]),  # type: ignore[arg-type]
-                tuple(convert.batch_from_msg(r["outbox"])),  # type: ignore[arg-type]
+                self._outbox(r["outbox"]),  # type: ignore[arg-type]
                 convert.status_from_msg(r["state"]),  # type: ignore[arg-type]
             )
             for i, r in self._replies.items() if i in self.world.live
