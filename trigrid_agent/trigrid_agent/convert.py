@@ -54,7 +54,7 @@ def observation_to_msg(o: Observation) -> tm.Observation:
     )
 
 
-@functools.lru_cache(maxsize=1 << 16)
+@functools.lru_cache(maxsize=1 << 14)  # about 6 MiB at most
 def _sensed_msg(s: SensedVertex) -> tm.SensedVertex:
     """One message object per sensed value: the world senses from a cache, so the same
     values come back step after step, and a message in an outgoing one is only read (when
