@@ -12,11 +12,12 @@ Not a policy: robots never know T^ in advance.
 
 from __future__ import annotations
 
-from shapely.geometry import LineString
+from collections.abc import Callable
 
 from trigrid_agent.grid import NEIGHBOUR_OFFSETS, Grid, Label
 from trigrid_agent.policy.cycle import distances, free_steps, tour
 from trigrid_world.mapfile import WorldMap
+from trigrid_world.world import segment_in_w
 
 ROTATIONS = 100  # walk positions tried as the first piece's start, spread over the walk
 
@@ -30,7 +31,7 @@ def edge_masks(wmap: WorldMap, ref: Grid, vertices: set[Label]) -> dict[Label, i
         pu, mask = ref.vertex(u), 0
         for i, (da, db) in enumerate(NEIGHBOUR_OFFSETS):
             w = (u[0] + da, u[1] + db)
-            if w not in vertices or not free.covers(LineString([pu, ref.vertex(w)])):
+            if w not in vertices or not segment_in_w(free, pu, ref.vertex(w)):
                 mask |= 1 << i
         masks[u] = 1 + mask
     return masks
@@ -46,11 +47,12 @@ def cover_steps(masks: dict[Label, int], starts: list[Label]) -> int:
         left -= part
         mine = [s for s in starts if s in part]
         if mine and len(part) > 1:
-            worst = max(worst, _split_walk({u: masks[u] for u in part}, mine))
+            worst = max(worst, _split_walk({u: masks[u] for u in part}, steps, mine))
     return worst
 
 
-def _split_walk(masks: dict[Label, int], starts: list[Label]) -> int:
+def _split_walk(masks: dict[Label, int], steps: Callable[[Label], list[Label]],
+                starts: list[Label]) -> int:
     """The fewest steps M for which the walk, begun at one of up to ROTATIONS positions, is
     cut into pieces each walked by one robot within M. Piece after piece, the free robot
     that can cover the most of the walk from where the last piece ended takes it: entering
@@ -58,8 +60,7 @@ def _split_walk(masks: dict[Label, int], starts: list[Label]) -> int:
     back along it. Greedy, so an upper bound on the best cut. The pieces end where every
     vertex has been passed: the walk's way back to its start is not needed."""
     walk = tour(frozenset(masks.items()))
-    steps = free_steps(masks)
-    near = [distances(steps, s) for s in starts]
+    near = [distances(steps, s) for s in starts]   # free steps never leave a part
     length = len(walk)
     need = _spans(walk)
 

@@ -144,6 +144,12 @@ def standing_on(ref: Grid, p: XY) -> Label | None:
     return ref.snap((p[0],), (p[1],), COVER_TOL)[0]
 
 
+def segment_in_w(free: shapely.Geometry, p: XY, q: XY) -> bool:
+    """The straight segment from p to q lies in W (`free`): a move the world allows, and an
+    edge of T^ between two of its vertices."""
+    return bool(free.covers(LineString([p, q])))
+
+
 def vertex_set(wmap: WorldMap, ref: Grid, robots: list[XY]) -> set[Label]:
     """T^: vertices of grid `ref` in W reachable along free edges from the robots' vertices."""
     return set(vertex_distances(wmap, ref, robots))
@@ -170,7 +176,7 @@ def vertex_distances(wmap: WorldMap, ref: Grid, robots: list[XY]) -> dict[Label,
             if w in seen:
                 continue
             pw = ref.vertex(w)
-            if free.covers(Point(pw)) and free.covers(LineString([pu, pw])):
+            if free.covers(Point(pw)) and segment_in_w(free, pu, pw):
                 seen[w] = seen[u] + 1
                 queue.append(w)
     return seen
@@ -440,7 +446,7 @@ class World:
         if ok is None:
             if len(self._segment_ok) > 1_000_000:
                 self._segment_ok.clear()
-            ok = self._segment_ok[key] = bool(self.wmap.free.covers(LineString([p, t])))
+            ok = self._segment_ok[key] = segment_in_w(self.wmap.free, p, t)
         return ok
 
     def _score(self) -> None:

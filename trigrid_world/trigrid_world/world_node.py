@@ -241,12 +241,9 @@ class WorldNode(Node):
             del self._carried[k]   # due by now: delivered, or lost to range or loss
 
     def _outbox(self, batch: tm.RadioBatch) -> tuple[RadioMessage, ...]:
-        carried = self._carried.setdefault(self.world.k, {})
-        out = []
-        for m in batch.messages:
-            r = convert.radio_from_msg(m)
-            carried[id(r)] = (r, m)
-            out.append(r)
+        out = convert.batch_from_msg(batch)
+        self._carried.setdefault(self.world.k, {}).update(
+            (id(r), (r, m)) for r, m in zip(out, batch.messages, strict=True))
         return tuple(out)
 
     def _inbox(self, i: int) -> tm.RadioBatch:
