@@ -139,6 +139,9 @@ class Robot:
         )
         # step -> (own position, {neighbour id: link}) for decoding delayed messages
         self._geometry: dict[int, tuple[Point, dict[int, Link]]] = {}
+        # one tuple per label: the map, the logs and every peer's ledger hold the same
+        # object (a label decoded anew costs about 120 bytes, and a ledger holds the map)
+        self._labels: dict[Label, Label] = {}
 
     # ---------------------------------------------------------------- the step
     def step(self, obs: Observation, inbox: list[RadioMessage]) -> StepReply:
@@ -192,6 +195,7 @@ class Robot:
                 edges.mark(new.label(old.vertex(label)), 1 + mask)
         self.robot_map, self.visits, self.finds, self.edges = fresh, visits, finds, edges
         self.peers = {}
+        self._labels = {}
         self.policy.reset()
         self.grid, self.origin, self.stage = new, best.origin, SEARCH
         return not relabel
@@ -238,7 +242,7 @@ class Robot:
         candidates: list[Label] = []
         unreachable: list[Label] = []
         sensed = obs.sensed
-        snapped = grid.snap([sv.x for sv in sensed], [sv.y for sv in sensed], SNAP)
+        snapped = self._shared(grid.snap([sv.x for sv in sensed], [sv.y for sv in sensed], SNAP))
         for sv, label in zip(sensed, snapped, strict=True):
             if label is None:  # not a vertex of our grid (never from the world): the nearest
                 label = grid.label((sv.x, sv.y))
@@ -361,7 +365,12 @@ class Robot:
         """Link-frame points as labels of our grid (None: no vertex within SNAP)."""
         assert self.grid is not None
         px, py = link.decode_points(xs, ys)
-        return self.grid.snap(px, py, SNAP)
+        return self._shared(self.grid.snap(px, py, SNAP))
+
+    def _shared(self, labels: list[Label | None]) -> list[Label | None]:
+        """The same labels, as the objects this robot already holds for them."""
+        known = self._labels
+        return [None if lb is None else known.setdefault(lb, lb) for lb in labels]
 
     def _fragment(self, link: Link, values: dict[Label, int]) -> ValueFragment:
         if not values:

@@ -125,11 +125,18 @@ def world_command(param_file: Path, remaps: tuple[str, ...] = ()) -> list[str]:
             *(arg for rule in remaps for arg in ("-r", rule))]
 
 
+# Robot processes run without docstrings and asserts (python -OO): about 2 MiB less resident
+# memory in each (bench/ros_timing.py, 12 robots on office: 71.1 -> 68.8 MiB). Nothing a robot
+# runs reads a docstring; the generated messages assert their field types only with
+# ROS_PYTHON_CHECK_FIELDS=1, and the tests that spin the same nodes in-process keep asserts.
+ROBOT_PYTHON = (sys.executable, "-OO")
+
+
 def agent_command(param_file: Path, robot_id: int, namespace: str | None = None) -> list[str]:
     """One robot's process: its id is the robot_id parameter; the namespace only places its
     topics (/robot_<id> unless another is given)."""
     ns = namespace or f"/robot_{robot_id}"
-    return [sys.executable, "-m", "trigrid_agent.agent_node",
+    return [*ROBOT_PYTHON, "-m", "trigrid_agent.agent_node",
             "--ros-args", "-r", f"__ns:={ns}", "-p", f"robot_id:={robot_id}",
             "--params-file", str(param_file)]
 
@@ -137,7 +144,7 @@ def agent_command(param_file: Path, robot_id: int, namespace: str | None = None)
 def agents_command(param_file: Path, robots: list[tuple[int, str]]) -> list[str]:
     """One process for several robots, (id, namespace) each: one DDS participant and one
     executor for all of them."""
-    return [sys.executable, "-m", "trigrid_agent.agent_node",
+    return [*ROBOT_PYTHON, "-m", "trigrid_agent.agent_node",
             "--robots", ",".join(str(i) for i, _ in robots),
             "--namespaces", ",".join(ns for _, ns in robots),
             "--ros-args", "--params-file", str(param_file)]
