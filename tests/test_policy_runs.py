@@ -48,3 +48,19 @@ def test_a_declared_target_reaches_the_peer_as_the_same_vertex():
                 assert np.hypot(got[0] - want[0], got[1] - want[1]) < 1e-6
                 checked += 1
     assert checked >= 30
+
+
+def test_a_robot_holds_one_label_object_per_vertex():
+    """Decoded and sensed labels are the robot's own objects: its map, its log and every
+    peer's ledger share one tuple per vertex (memory, not behaviour)."""
+    world, robots = engine.build(RunParams(robots=6, seed=0, policy="paper", max_steps=120))
+    engine.drive(world, robots)
+    checked = 0
+    for r in robots.values():
+        mine = {lb: lb for lb in r.robot_map.states}
+        held = [lb for ledger in r.peers.values() for lb in ledger.known]
+        held += [lb for lb, _ in r.robot_map.log]
+        assert held and all(lb in mine for lb in held)
+        assert all(mine[lb] is lb for lb in held if lb in r._labels)
+        checked += sum(lb in r._labels for lb in held)
+    assert checked > 1000

@@ -195,7 +195,7 @@ class Robot:
                 edges.mark(new.label(old.vertex(label)), 1 + mask)
         self.robot_map, self.visits, self.finds, self.edges = fresh, visits, finds, edges
         self.peers = {}
-        self._labels = {}
+        self._labels = {lb: lb for lb in fresh.states}
         self.policy.reset()
         self.grid, self.origin, self.stage = new, best.origin, SEARCH
         return not relabel
@@ -235,7 +235,7 @@ class Robot:
             # Not on a vertex (a stage-1 move was refused): get onto the grid first.
             self.stopped = False
             return self._nearest_free_vertex(obs, pos, yield_to_lower=False)
-        here = grid.label(pos)
+        here = self._labels.setdefault(lb := grid.label(pos), lb)
         self.robot_map.mark(here, VISITED)
         if self.policy.uses_visits:
             self.visits.mark(here, obs.step)
