@@ -148,6 +148,47 @@ def test_a_robot_process_does_without_the_code_generator_and_openssl(skip):
     assert got["draw"] == float(np.random.default_rng([0, 1]).uniform())
 
 
+ROBOT_BYTECODE = """
+import importlib.util, json, sys
+from trigrid_agent import agent_node
+agent_node.skip_unused_imports()
+import rclpy
+rclpy.init()
+node = agent_node.AgentNode(1, namespace="/robot_1")
+import os
+files = [m.__file__ for m in list(sys.modules.values())
+         if (getattr(m, "__file__", None) or "").endswith(".py")]
+def fresh(f):
+    try:
+        with open(importlib.util.cache_from_source(f, optimization=2), "rb") as fh:
+            head = fh.read(16)
+    except OSError:
+        return False
+    st = os.stat(f)
+    return int.from_bytes(head[4:8], "little") != 0 or (
+        int.from_bytes(head[8:12], "little") == int(st.st_mtime) & 0xFFFFFFFF
+        and int.from_bytes(head[12:16], "little") == st.st_size & 0xFFFFFFFF)
+stale = [f for f in files if not fresh(f)]
+print(json.dumps({"optimize": sys.flags.optimize, "modules": len(files), "stale": stale}))
+node.destroy_node()
+rclpy.shutdown()
+"""
+
+
+def test_a_robot_process_runs_optimised_from_compiled_bytecode():
+    """Robot processes run with python -OO (2 MiB less each), and every module such a
+    process loads has its -OO bytecode from scripts/setup: with PYTHONDONTWRITEBYTECODE set
+    each robot would compile them all at start-up (0.62 s of CPU instead of 0.27)."""
+    from trigrid_world.launcher import ROBOT_PYTHON, private_domain, ros_env
+
+    with private_domain() as domain:
+        out = subprocess.run([*ROBOT_PYTHON, "-c", ROBOT_BYTECODE], env=ros_env(domain),
+                             capture_output=True, text=True, timeout=60, check=True).stdout
+    got = json.loads(out.strip().splitlines()[-1])
+    assert got["optimize"] == 2 and got["modules"] > 300
+    assert got["stale"] == [], "run scripts/setup: it compiles the robots' bytecode"
+
+
 def run_nodes(ros_context, tmp_path: Path, params: RunParams) -> None:
     """World and agents as nodes of one executor (the one `executors.make` gives), checked
     against the direct engine."""
