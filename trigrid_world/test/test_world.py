@@ -118,3 +118,27 @@ def test_sensing_from_the_cache_equals_sensing_afresh():
     assert first == w._sense_fresh(1, g, w.positions[1])     # the same as afresh
     w.grids[1] = Grid(0.5, 0.2, 0.1, 1.0)                    # another grid: sensed anew
     assert w.sense(1) == w._sense_fresh(1, w._world_grid(1), w.positions[1]) != first
+
+
+def test_robots_on_the_common_grid_share_what_they_sense_from_a_vertex():
+    """After stage 1, what one robot sensed from a vertex serves every robot that stands
+    there later (shapely's work once a vertex, not once a robot): the same vertices and
+    flags as sensing afresh, the positions equal but for rounding."""
+    from trigrid_world import engine
+    from trigrid_world.params import RunParams
+
+    world, robots = engine.build(RunParams(robots=6, seed=1, policy="paper", max_steps=400))
+    engine.drive(world, robots)
+    assert world.reference is not None and len(world._sensed_shared) > 50
+    compared = 0
+    for i in world.live:
+        g, p = world._world_grid(i), world.positions[i]
+        assert world._shared_key(i, g, p) is not None
+        got, fresh = world.sense(i), world._sense_fresh(i, g, p)
+        assert [(v.free, v.reachable) for v in got] == [(v.free, v.reachable) for v in fresh]
+        assert all(math.isclose(a.x, b.x, abs_tol=1e-9) and math.isclose(a.y, b.y, abs_tol=1e-9)
+                   for a, b in zip(got, fresh, strict=True))
+        compared += len(got)
+    assert compared > 20
+    visits = sum(len(v) for v in world.visits.values())
+    assert len(world._sensed_shared) < 0.8 * visits   # positions sensed by more than one robot

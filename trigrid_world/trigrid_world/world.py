@@ -42,6 +42,8 @@ SLACK = 1e-3
 AGREED = 1e-4  # grids (radians, sides) this close are one grid for scoring
 MAX_ROBOTS = 200
 SENSE_CACHE = 4096  # positions remembered per robot: bounds memory on 20,000-vertex maps
+SHARED_TOL = 1e-9  # sides, radians: a robot's grid and position count as the common ones
+SHARED_CACHE = 8192  # vertices whose sensing all robots share (about 20 MiB at most)
 
 
 @dataclass(frozen=True)
@@ -273,6 +275,9 @@ class World:
         # position again and again; the same segment is checked against W again and again.
         self._radio_graph: dict[int, list[Neighbour]] | None = None
         self._sensed: dict[int, tuple[tuple[float, float, float, float, float], dict]] = {}
+        # ... and robots on the common grid from the same vertex: its label and the grid's turn
+        self._sensed_shared: dict[tuple[Label, int], tuple] = {}
+        self._turns: dict[int, tuple[tuple[float, float, float], int | None]] = {}
         self._segment_ok: dict[tuple[XY, XY], bool] = {}
         self.done = False
         self.end_reason = ""
@@ -336,25 +341,55 @@ class World:
         if key not in seen:
             if len(seen) >= SENSE_CACHE:
                 seen.clear()
-            seen[key] = tuple(self._sense_fresh(i, g, p))
+            shared = self._shared_key(i, g, p)
+            if shared is None:
+                world = self._sense_world(g, p)
+            elif (world := self._sensed_shared.get(shared)) is None:
+                if len(self._sensed_shared) >= SHARED_CACHE:
+                    self._sensed_shared.clear()
+                world = self._sensed_shared[shared] = self._sense_world(g, p)
+            seen[key] = tuple(self._in_frame(i, world))
         return list(seen[key])
 
     def _sense_fresh(self, i: int, g: Grid, p: XY) -> list[SensedVertex]:
+        return self._in_frame(i, self._sense_world(g, p))
+
+    def _in_frame(self, i: int, world: tuple[tuple[float, float, bool, bool], ...]
+                  ) -> list[SensedVertex]:
+        f = self.frames[i]
+        return [SensedVertex(*f.from_world((x, y)), fr, rc) for x, y, fr, rc in world]
+
+    def _shared_key(self, i: int, g: Grid, p: XY) -> tuple[Label, int] | None:
+        """Robots on the common grid sense the same from the same vertex: its label and the
+        grid's turn against the common one (which orders the vertices), for a stage-2 robot
+        standing on a vertex of it; None otherwise (stage 1, another grid, off a vertex)."""
+        ref = self.reference
+        if ref is None or self.stages[i] != SEARCH:
+            return None
+        grid_key = (g.theta, g.qx, g.qy)
+        turn = self._turns.get(i)
+        if turn is None or turn[0] != grid_key:
+            k = round((g.theta - ref.theta) / (math.pi / 3))
+            same = (abs(g.theta - ref.theta - k * math.pi / 3) < SHARED_TOL
+                    and ref.offset_from_vertex(g.q) < SHARED_TOL * ref.side)
+            turn = self._turns[i] = (grid_key, k % 6 if same else None)
+        lb = ref.snap((p[0],), (p[1],), SHARED_TOL)[0]
+        return None if turn[1] is None or lb is None else (lb, turn[1])
+
+    def _sense_world(self, g: Grid, p: XY) -> tuple[tuple[float, float, bool, bool], ...]:
+        """The vertices of g within rs of p (world frame), each free or not and reachable
+        from p along a straight segment in W or not: shapely's part of sensing."""
         reach = max(self.wmap.sensing_range, self.wmap.side) + SLACK * self.wmap.side
         labels = list(g.labels_within(p, reach))
         if not labels:
-            return []
+            return ()
         pts = np.array([g.vertex(lb) for lb in labels])
         free = shapely.covers(self.wmap.free, shapely.points(pts))
         segs = shapely.linestrings([[p, tuple(v)] for v in pts])
         same = np.hypot(pts[:, 0] - p[0], pts[:, 1] - p[1]) < 1e-12
         reachable = free & (same | shapely.covers(self.wmap.free, segs))
-        f = self.frames[i]
-        out = []
-        for v, fr, rc in zip(pts.tolist(), free.tolist(), reachable.tolist(), strict=True):
-            x, y = f.from_world((v[0], v[1]))
-            out.append(SensedVertex(x, y, bool(fr), bool(rc)))
-        return out
+        return tuple((v[0], v[1], bool(fr), bool(rc)) for v, fr, rc in
+                     zip(pts.tolist(), free.tolist(), reachable.tolist(), strict=True))
 
     def _targets_near(self, i: int) -> list[int]:
         """The targets robot i detects: it is in stage 2 and they are within rs."""
