@@ -142,3 +142,23 @@ def test_robots_on_the_common_grid_share_what_they_sense_from_a_vertex():
     assert compared > 20
     visits = sum(len(v) for v in world.visits.values())
     assert len(world._sensed_shared) < 0.8 * visits   # positions sensed by more than one robot
+
+
+def test_labels_near_a_vertex_are_labels_within_in_the_same_order():
+    """The world's shortcut from a robot on a vertex (the vertex plus a basis's offsets)
+    lists what Grid.labels_within lists, in its order, on every grid and reach; off a vertex
+    it is labels_within itself."""
+    import random
+
+    w = World(parse(BOX), WorldConfig(robots=3, seed=2))
+    rnd = random.Random(3)
+    for _ in range(200):
+        g = Grid(rnd.uniform(-7, 7), rnd.uniform(-50, 50), rnd.uniform(-50, 50),
+                 rnd.uniform(0.2, 3.0))
+        reach = g.side * rnd.choice([1.0, 1.5, 3 ** 0.5, 2.0, 2.9]) + 1e-3 * g.side
+        lb = (rnd.randint(-400, 400), rnd.randint(-400, 400))
+        p = g.vertex(lb)
+        p = (p[0] + rnd.uniform(-1e-12, 1e-12), p[1] + rnd.uniform(-1e-12, 1e-12))
+        assert w._labels_near(g, p, reach) == list(g.labels_within(p, reach))
+        off = (p[0] + 0.3 * g.side, p[1])
+        assert w._labels_near(g, off, reach) == list(g.labels_within(off, reach))

@@ -278,6 +278,7 @@ class World:
         # ... and robots on the common grid from the same vertex: its label and the grid's turn
         self._sensed_shared: dict[tuple[Label, int], tuple] = {}
         self._turns: dict[int, tuple[tuple[float, float, float], int | None]] = {}
+        self._offsets: dict[tuple[float, float, float], list[Label]] = {}  # per basis, reach
         self._segment_ok: dict[tuple[XY, XY], bool] = {}
         self.done = False
         self.end_reason = ""
@@ -376,16 +377,32 @@ class World:
         lb = ref.snap((p[0],), (p[1],), SHARED_TOL)[0]
         return None if turn[1] is None or lb is None else (lb, turn[1])
 
+    def _labels_near(self, g: Grid, p: XY, reach: float) -> list[Label]:
+        """g.labels_within(p, reach), in its order; from a robot on a vertex, the vertex's
+        label plus the offsets within reach of a vertex (the same for every vertex of a
+        basis: reach has a margin of SLACK sides, far more than any rounding)."""
+        here = g.snap((p[0],), (p[1],), SHARED_TOL)[0]
+        if here is None:
+            return list(g.labels_within(p, reach))
+        key = (g.theta, g.side, reach)
+        offsets = self._offsets.get(key)
+        if offsets is None:
+            if len(self._offsets) > 64:
+                self._offsets.clear()
+            offsets = self._offsets[key] = list(g.labels_within(g.vertex((0, 0)), reach))
+        a, b = here
+        return [(a + da, b + db) for da, db in offsets]
+
     def _sense_world(self, g: Grid, p: XY) -> tuple[tuple[float, float, bool, bool], ...]:
         """The vertices of g within rs of p (world frame), each free or not and reachable
         from p along a straight segment in W or not: shapely's part of sensing."""
         reach = max(self.wmap.sensing_range, self.wmap.side) + SLACK * self.wmap.side
-        labels = list(g.labels_within(p, reach))
+        labels = self._labels_near(g, p, reach)
         if not labels:
             return ()
         pts = np.array([g.vertex(lb) for lb in labels])
         free = shapely.covers(self.wmap.free, shapely.points(pts))
-        segs = shapely.linestrings([[p, tuple(v)] for v in pts])
+        segs = shapely.linestrings(np.stack([np.broadcast_to(p, pts.shape), pts], axis=1))
         same = np.hypot(pts[:, 0] - p[0], pts[:, 1] - p[1]) < 1e-12
         reachable = free & (same | shapely.covers(self.wmap.free, segs))
         return tuple((v[0], v[1], bool(fr), bool(rc)) for v, fr, rc in
