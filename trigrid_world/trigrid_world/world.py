@@ -370,10 +370,8 @@ class World:
         grid_key = (g.theta, g.qx, g.qy)
         turn = self._turns.get(i)
         if turn is None or turn[0] != grid_key:
-            k = round((g.theta - ref.theta) / (math.pi / 3))
-            same = (abs(g.theta - ref.theta - k * math.pi / 3) < SHARED_TOL
-                    and ref.offset_from_vertex(g.q) < SHARED_TOL * ref.side)
-            turn = self._turns[i] = (grid_key, k % 6 if same else None)
+            k = round((g.theta - ref.theta) / (math.pi / 3)) % 6
+            turn = self._turns[i] = (grid_key, k if same_lattice(ref, g, SHARED_TOL) else None)
         lb = ref.snap((p[0],), (p[1],), SHARED_TOL)[0]
         return None if turn[1] is None or lb is None else (lb, turn[1])
 
