@@ -205,11 +205,21 @@ def run_nodes(ros_context, tmp_path: Path, params: RunParams) -> None:
         deadline = time.monotonic() + 10
         while not all(a.finished for a in agents) and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.1)
+        clocks = {n: n.get_clock().now().nanoseconds for n in (world, *agents)}
+        clock_subs = [s.topic_name for n in (world, *agents) for s in n.subscriptions
+                      if s.topic_name == "/clock"]
+        sim_time = [n.get_parameter("use_sim_time").value for n in (world, *agents)]
     finally:
         executor.shutdown()
         for n in (world, *agents):
             n.destroy_node()
     assert world.error is None
+    # every node is on the step clock without taking /clock back: the world sets its clock
+    # as it publishes a step, a robot from its observation's stamp
+    assert all(sim_time) and clock_subs == []
+    last = world.world.k - 1  # the last step the world sent (world.k is the one after it)
+    assert clocks[world] == last * 10**9 > 0
+    assert all(clocks[a] == a._last_step * 10**9 == last * 10**9 for a in agents)
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["complete"] and summary["bag"] == str(tmp_path / "bag")
     assert world.world.visited == world.world.vertices

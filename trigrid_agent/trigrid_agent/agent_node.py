@@ -17,7 +17,6 @@ from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
@@ -28,6 +27,7 @@ from .messages import RobotStatus
 from .parameters import declare, declare_all
 from .robot import Robot, RobotParams
 from .signals import StopSignal
+from .step_clock import follow_step_clock, set_step
 
 IDENTITY = {"robot_id": (0, "this robot's id, 1..n (required)", 0, 200),
             "seed": (0, "the run's seed (the robot draws from seed and id)", 0, 2**62)}
@@ -41,8 +41,8 @@ class AgentNode(Node):
                  namespace: str | None = None, **overrides: object) -> None:
         ns = namespace or (topics.namespace(robot_id) if robot_id is not None else None)
         super().__init__("agent", namespace=ns, context=context)
-        # the run's time is its step clock (/clock, step k = k s): stamps and logs follow it
-        self.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
+        # the run's time is its step clock (step k = k s), read from each observation's stamp
+        follow_step_clock(self)
         given = overrides | ({"robot_id": robot_id} if robot_id is not None else {})
         p = {name: declare(self, name, default, text, lo, hi, given.get(name))
              for name, (default, text, lo, hi) in IDENTITY.items()}
@@ -106,6 +106,7 @@ class AgentNode(Node):
         if step not in self._obs or step not in self._inbox or step <= self._last_step:
             return
         self.started = True
+        set_step(self, self._obs[step].header.stamp)
         if self._ready_timer is not None:
             self._ready_timer.cancel()
             self.destroy_timer(self._ready_timer)

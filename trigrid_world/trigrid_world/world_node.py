@@ -21,7 +21,6 @@ from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.signals import SignalHandlerOptions
 
@@ -29,6 +28,7 @@ from trigrid_agent import convert, executors, topics
 from trigrid_agent.messages import RadioMessage, StepReply
 from trigrid_agent.parameters import declare, declare_all
 from trigrid_agent.signals import StopSignal
+from trigrid_agent.step_clock import follow_step_clock, set_step
 from trigrid_msgs import msg as tm
 
 from . import scene
@@ -68,8 +68,9 @@ class WorldNode(Node):
                  context: Context | None = None, progress: Progress | None = None,
                  live_port: int = 0, namespaces: list[str] | None = None) -> None:
         super().__init__("world", context=context)
-        # the run's time is the step clock it publishes on /clock (step k = k s)
-        self.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
+        # the run's time is the step clock it publishes on /clock (step k = k s): it sets its
+        # own clock when it publishes, rather than take back its own message
+        follow_step_clock(self)
         base = params or RunParams()
         values = declare_all(self, RunParams, {f.name: getattr(base, f.name)
                                                for f in fields(RunParams)})
@@ -224,7 +225,9 @@ class WorldNode(Node):
 
     def _send_step(self) -> None:
         self._replies = {}
-        self._send(topics.CLOCK, clock_msg(self.world.k))
+        clock = clock_msg(self.world.k)
+        set_step(self, clock.clock)
+        self._send(topics.CLOCK, clock)
         for i in sorted(self._rejoining):
             obs = self._pubs[topics.observation(i, self.ns[i])]
             if obs.get_subscription_count() >= 1:  # type: ignore[attr-defined]
