@@ -36,7 +36,7 @@ def test_inspect_agrees_with_the_summary(direct_run):
     assert [s["path_length"] for s in rep["robot_stats"]] == pytest.approx(summary["path_lengths"])
     assert rep["coverage_reached_at"]["100%"] == summary["steps"]
     assert rep["messages"]["/robot_4/move"] == summary["steps"]
-    assert rep["radio_bytes"]["outbox"] >= rep["radio_bytes"]["inbox"] > 0
+    assert rep["radio_bytes"]["outbox"] > 0
     assert not rep["truncated"]
 
 

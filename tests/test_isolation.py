@@ -87,7 +87,8 @@ def test_dds_listens_on_loopback_only(ros_context, tmp_path):
 
 
 def test_only_the_world_writes_a_robots_inbox(ros_context, tmp_path):
-    """Robots publish only on their own outbox; inboxes have one publisher: the world."""
+    """Robots publish only on their own outbox; a robot's inbox travels in its observation,
+    which has one publisher, the world, and one subscriber, the robot."""
     params = RunParams(map="corridors", robots=3, seed=0)
     world = WorldNode(params, tmp_path, context=ros_context)
     agents = [AgentNode(i, context=ros_context, **agent_parameters(world.params))
@@ -100,9 +101,9 @@ def test_only_the_world_writes_a_robots_inbox(ros_context, tmp_path):
         while time.monotonic() - t0 < 2:
             ex.spin_once(timeout_sec=0.05)
         for i in (1, 2, 3):
-            pubs = world.get_publishers_info_by_topic(topics.inbox(i))
+            pubs = world.get_publishers_info_by_topic(topics.observation(i))
             assert [p.node_name for p in pubs] == ["world"]
-            subs = world.get_subscriptions_info_by_topic(topics.inbox(i))
+            subs = world.get_subscriptions_info_by_topic(topics.observation(i))
             assert [(s.node_namespace, s.node_name) for s in subs] == [(f"/robot_{i}", "agent")]
             outs = world.get_publishers_info_by_topic(topics.outbox(i))
             assert [(p.node_namespace, p.node_name) for p in outs] == [(f"/robot_{i}", "agent")]

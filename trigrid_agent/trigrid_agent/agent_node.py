@@ -2,7 +2,7 @@
 
 Its id comes from one place, the `robot_id` parameter; its namespace (/robot_<id> unless
 `--ros-args -r __ns:=/scout_3` or the constructor says otherwise) only places its topics,
-which are relative names (observation, radio/inbox, ...) and remap like any ROS name.
+which are relative names (observation, radio/outbox, ...) and remap like any ROS name.
 """
 
 from __future__ import annotations
@@ -55,8 +55,6 @@ class AgentNode(Node):
         self.robot_id = rid
         self.finished = False
         self.started = False  # got a first step from the world
-        self._obs: dict[int, tm.Observation] = {}
-        self._inbox: dict[int, tm.RadioBatch] = {}
         self._last_step = -1
         q = topics.STEP_QOS
         self._pub_move = self.create_publisher(tm.MoveCommand, topics.MOVE, q)
@@ -64,7 +62,6 @@ class AgentNode(Node):
         self._pub_state = self.create_publisher(tm.RobotState, topics.STATE, q)
         self._sub_obs = self.create_subscription(tm.Observation, topics.OBSERVATION,
                                                  self._on_obs, q)
-        self.create_subscription(tm.RadioBatch, topics.INBOX, self._on_inbox, q)
         # Announce readiness until the world starts the clock.
         # steady, not sim time: before the world's first /clock, sim time stands still
         self._ready_timer = self.create_timer(0.2, self._announce,
@@ -92,34 +89,22 @@ class AgentNode(Node):
         ))
 
     def _on_obs(self, m: tm.Observation) -> None:
+        """A step starts: the observation carries the robot's radio inbox too, so one
+        message wakes the robot once a step."""
         if m.finished:
             self.finished = True
             return
-        self._obs[m.step] = m
-        self._try_step(m.step)
-
-    def _on_inbox(self, m: tm.RadioBatch) -> None:
-        self._inbox[m.step] = m
-        self._try_step(m.step)
-
-    def _try_step(self, step: int) -> None:
-        if step not in self._obs or step not in self._inbox or step <= self._last_step:
+        if m.step <= self._last_step:
             return
         self.started = True
-        set_step(self, self._obs[step].header.stamp)
+        set_step(self, m.header.stamp)
         if self._ready_timer is not None:
             self._ready_timer.cancel()
             self.destroy_timer(self._ready_timer)
             self._ready_timer = None
-        obs = convert.observation_from_msg(self._obs.pop(step))
-        inbox = convert.batch_from_msg(self._inbox.pop(step))
-        for old in [s for s in self._obs if s < step]:
-            del self._obs[old]
-        for old in [s for s in self._inbox if s < step]:
-            del self._inbox[old]
-        reply = self.robot.step(obs, inbox)
-        self._last_step = step
-        self._pub_out.publish(convert.batch_to_msg(step, self.robot_id, list(reply.outbox)))
+        reply = self.robot.step(convert.observation_from_msg(m), convert.radio_from_msgs(m.radio))
+        self._last_step = m.step
+        self._pub_out.publish(convert.batch_to_msg(m.step, self.robot_id, list(reply.outbox)))
         self._pub_state.publish(convert.status_to_msg(reply.status))
         self._pub_move.publish(convert.move_to_msg(reply.move))
 

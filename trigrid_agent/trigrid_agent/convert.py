@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point as PointMsg
@@ -36,8 +37,9 @@ def grid_msg(theta: float, qx: float, qy: float) -> tm.Grid:
     return tm.Grid(theta=float(theta), q=point(qx, qy))
 
 
-def observation_to_msg(o: Observation) -> tm.Observation:
-    """Everything in it is in the robot's private frame, robot_<i>/odom."""
+def observation_to_msg(o: Observation, radio: Sequence[tm.RadioMessage] = ()) -> tm.Observation:
+    """Everything in it is in the robot's private frame, robot_<i>/odom; `radio` is the
+    robot's inbox of the step, each message as its sender sent it (in the link frame)."""
     return tm.Observation(
         header=step_header(o.step, topics.odom_frame(o.robot_id)),
         step=o.step,
@@ -51,6 +53,7 @@ def observation_to_msg(o: Observation) -> tm.Observation:
         sensed=[_sensed_msg(s) for s in o.sensed],
         finished=o.finished,
         targets=[point(x, y) for x, y in o.targets],
+        radio=list(radio),
     )
 
 
@@ -136,7 +139,11 @@ def batch_to_msg(step: int, robot_id: int, messages: list[RadioMessage]) -> tm.R
 
 
 def batch_from_msg(m: tm.RadioBatch) -> list[RadioMessage]:
-    return [radio_from_msg(r) for r in m.messages]
+    return radio_from_msgs(m.messages)
+
+
+def radio_from_msgs(messages: Sequence[tm.RadioMessage]) -> list[RadioMessage]:
+    return [radio_from_msg(r) for r in messages]
 
 
 def move_to_msg(c: MoveCommand) -> tm.MoveCommand:

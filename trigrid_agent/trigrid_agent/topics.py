@@ -1,9 +1,10 @@
 """Topic layout and QoS shared by the world and the robots.
 
 Robot i talks only in its namespace (/robot_i unless started under another): the world
-publishes its observation and its radio inbox, the robot publishes its move, its radio outbox
-and its state. Nothing carries another robot's
-inbox, so a robot cannot overhear the radio: the world is the only relay (issue 4, isolation).
+publishes its observation, which carries its radio inbox (one message wakes the robot once a
+step), and the robot publishes its move, its radio outbox and its state. Nothing carries
+another robot's inbox, so a robot cannot overhear the radio: the world is the only relay
+(issue 4, isolation).
 """
 
 from __future__ import annotations
@@ -42,11 +43,10 @@ def odom_frame(robot_id: int) -> str:
 # A robot's topics, relative: the agent resolves them in its own namespace (/robot_<i> by
 # default, whatever `--ros-args -r __ns:=...` says otherwise), and they remap like any name.
 OBSERVATION = "observation"
-INBOX = "radio/inbox"
 OUTBOX = "radio/outbox"
 MOVE = "move"
 STATE = "state"
-ROBOT_TOPICS = (OBSERVATION, INBOX, OUTBOX, MOVE, STATE)
+ROBOT_TOPICS = (OBSERVATION, OUTBOX, MOVE, STATE)
 _TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
@@ -86,10 +86,6 @@ def _full(name: str, robot_id: int, ns: str | None) -> str:
 
 def observation(robot_id: int, ns: str | None = None) -> str:
     return _full(OBSERVATION, robot_id, ns)
-
-
-def inbox(robot_id: int, ns: str | None = None) -> str:
-    return _full(INBOX, robot_id, ns)
 
 
 def outbox(robot_id: int, ns: str | None = None) -> str:

@@ -8,3 +8,4 @@ Neighbour[] neighbours         # robots within comm range now
 SensedVertex[] sensed          # vertices of the grid the robot reported last, within sensing range
 bool finished                  # the run is over: the robot should shut down
 geometry_msgs/Point[] targets  # target search: hidden targets within sensing range, own frame
+RadioMessage[] radio           # the radio: what robots within rc sent at the last step, as sent

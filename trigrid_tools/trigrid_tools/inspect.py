@@ -31,14 +31,12 @@ def bound(run: BagRun) -> dict:
 
 def radio(run: BagRun) -> dict:
     """Bytes on the robots' radio topics; per robot step is outbox bytes per outbox message."""
-    out = {"outbox": 0, "inbox": 0, "outbox_messages": 0, "map_bytes": 0}
+    out = {"outbox": 0, "outbox_messages": 0, "map_bytes": 0}
     for topic, size in run.sizes.items():
         if topic.endswith("/radio/outbox"):
             out["outbox"] += size
             out["outbox_messages"] += run.counts.get(topic, 0)
             out["map_bytes"] += run.map_bytes.get(topic, 0)
-        elif topic.endswith("/radio/inbox"):
-            out["inbox"] += size
     n = out["outbox_messages"]
     out["per_robot_step"] = round(out["outbox"] / n, 3) if n else 0.0
     out["map_share"] = round(out["map_bytes"] / out["outbox"], 4) if out["outbox"] else 0.0
@@ -129,7 +127,7 @@ def render(r: dict) -> str:
     for t, n in r["messages"].items():
         lines.append(f"  {t:<{width}}  {n:7d}")
     rb = r["radio_bytes"]
-    lines.append(f"radio: {rb['outbox']} bytes sent, {rb['inbox']} bytes delivered; "
+    lines.append(f"radio: {rb['outbox']} bytes sent; "
                  f"{rb['per_robot_step']:.1f} bytes per robot per step, "
                  f"{100 * rb['map_share']:.1f}% of them map fragments")
     return "\n".join(lines)

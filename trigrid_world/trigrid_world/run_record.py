@@ -46,7 +46,6 @@ def run_topics(robot_ids: list[int], namespaces: dict[int, str] | None = None
     for i in robot_ids:
         out += [
             (topics.observation(i, ns.get(i)), tm.Observation, q),
-            (topics.inbox(i, ns.get(i)), tm.RadioBatch, q),
             (topics.move(i, ns.get(i)), tm.MoveCommand, q),
             (topics.outbox(i, ns.get(i)), tm.RadioBatch, q),
             (topics.state(i, ns.get(i)), tm.RobotState, q),
@@ -170,9 +169,8 @@ class DirectRecorder:
         self._k = world.k
         self._write(topics.CLOCK, clock_msg(world.k - 1))
         for i in sorted(observations):
-            k = observations[i].step
-            self._write(topics.inbox(i), convert.batch_to_msg(k, i, inboxes[i]))
-            self._write(topics.observation(i), convert.observation_to_msg(observations[i]))
+            self._write(topics.observation(i), convert.observation_to_msg(
+                observations[i], [convert.radio_to_msg(r) for r in inboxes[i]]))
         for i in sorted(replies):
             r = replies[i]
             self._write(topics.outbox(i), convert.batch_to_msg(r.move.step, i, list(r.outbox)))

@@ -1,8 +1,8 @@
 """The world node: runs the clock, is the radio, simulates sensing and motion, records the run.
 
-Each step it publishes every live robot's observation and radio inbox, waits for each robot's
-move, outbox and state (robots that miss `step_timeout` are marked lost), then advances the
-pure World. Every message it sends or receives goes to the bag byte for byte: it subscribes
+Each step it publishes every live robot's observation (with its radio inbox), waits for each
+robot's move, outbox and state (robots that miss `step_timeout` are marked lost), then
+advances the pure World. Every message it sends or receives goes to the bag byte for byte: it subscribes
 raw, records, then deserializes; it serializes once, records, then publishes the same bytes.
 """
 
@@ -218,9 +218,9 @@ class WorldNode(Node):
         if self._ready != set(self.world.robot_ids):
             return False
         for i in self.world.robot_ids:
-            for name in (topics.observation(i, self.ns[i]), topics.inbox(i, self.ns[i])):
-                if self._pubs[name].get_subscription_count() < 1:  # type: ignore[attr-defined]
-                    return False
+            name = topics.observation(i, self.ns[i])
+            if self._pubs[name].get_subscription_count() < 1:  # type: ignore[attr-defined]
+                return False
         return True
 
     def _send_step(self) -> None:
@@ -236,10 +236,8 @@ class WorldNode(Node):
                 self._rejoining.discard(i)
         self._step_started = time.monotonic()
         for i in sorted(self.world.live):
-            obs = convert.observation_to_msg(self.world.observation(i))
-            ns = self.ns[i]
-            self._send(topics.inbox(i, ns), self._inbox(i))
-            self._send(topics.observation(i, ns), obs)
+            obs = convert.observation_to_msg(self.world.observation(i), self._inbox(i))
+            self._send(topics.observation(i, self.ns[i]), obs)
         for k in [k for k in self._carried if k < self.world.k - 1 - self.world.config.comm_delay]:
             del self._carried[k]   # due by now: delivered, or lost to range or loss
 
@@ -249,13 +247,13 @@ class WorldNode(Node):
             (id(r), (r, m)) for r, m in zip(out, batch.messages, strict=True))
         return tuple(out)
 
-    def _inbox(self, i: int) -> tm.RadioBatch:
+    def _inbox(self, i: int) -> list[tm.RadioMessage]:
         """Robot i's mail this step, each message as its sender's outbox carried it."""
         msgs = []
         for r in self.world.inbox(i):
             sent = self._carried.get(r.seq, {}).get(id(r))
             msgs.append(sent[1] if sent is not None and sent[0] is r else convert.radio_to_msg(r))
-        return tm.RadioBatch(step=self.world.k, robot_id=i, messages=msgs)
+        return msgs
 
     def _maybe_advance(self) -> None:
         if any(len(self._replies.get(i, {})) < 3 for i in self.world.live):
