@@ -147,7 +147,7 @@ def test_a_killed_world_leaves_a_recoverable_bag(tmp_path):
     run = read(out / "bag")
     assert run.truncated and len(run.steps) > 10
     fixed, n = recover(out / "bag", tmp_path / "fixed")
-    assert n >= 5 * len(run.steps)  # obs (with the inbox), outbox, state, move, world state
+    assert n >= 4 * len(run.steps)  # obs (with the inbox), outbox, state (with the move), world
     from rosbags.rosbag2 import Reader
 
     with Reader(fixed) as r:

@@ -202,12 +202,12 @@ def test_a_robot_started_by_hand_under_its_own_namespace_joins(tmp_path):
     assert read(out / "bag").counts.get("/team_b/scout_3/observation", 0) > 10
 
 
-RELAYED = {"observation": "/relay/obs_3", "move": "/relay/move_3",
+RELAYED = {"observation": "/relay/obs_3", "state": "/relay/state_3",
            "radio/outbox": "/relay/outbox_3"}
 
 
 def test_a_robot_with_remapped_topics_joins_when_the_world_remaps_them_too(tmp_path):
-    """Topics world -> robot (observation, with the inbox) and robot -> world (move, outbox)
+    """Topics world -> robot (observation, with the inbox) and robot -> world (state, outbox)
     remapped at both ends, the ROS way: -r on the robot, --remap (the world's -r) on the
     run."""
     robot_rules = [a for t, to in RELAYED.items() for a in ("-r", f"{t}:={to}")]

@@ -35,7 +35,7 @@ def test_inspect_agrees_with_the_summary(direct_run):
     assert [s["first_visits"] for s in rep["robot_stats"]] == summary["first_visits"]
     assert [s["path_length"] for s in rep["robot_stats"]] == pytest.approx(summary["path_lengths"])
     assert rep["coverage_reached_at"]["100%"] == summary["steps"]
-    assert rep["messages"]["/robot_4/move"] == summary["steps"]
+    assert rep["messages"]["/robot_4/state"] == summary["steps"]
     assert rep["radio_bytes"]["outbox"] > 0
     assert not rep["truncated"]
 

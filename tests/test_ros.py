@@ -67,7 +67,7 @@ def check_against_direct(out: Path, params: RunParams, summary: dict) -> None:
     assert rep["lower_bound"] == summary["lower_bound"]
     counts, states = read_bag(out / "bag")
     for i in world.robot_ids:
-        for topic in ("observation", "radio/outbox", "move", "state"):
+        for topic in ("observation", "radio/outbox", "state"):
             assert counts.get(f"/robot_{i}/{topic}", 0) >= world.k, (i, topic)
     assert counts["/trigrid/run_info"] == 1 and counts["/trigrid/summary"] == 1
     assert [s.step for s in states] == list(range(1, world.k + 1))

@@ -16,7 +16,6 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/VertexValue.msg"
   "msg/RadioMessage.msg"
   "msg/RadioBatch.msg"
-  "msg/MoveCommand.msg"
   "msg/RobotState.msg"
   "msg/WorldState.msg"
   "msg/RunInfo.msg"

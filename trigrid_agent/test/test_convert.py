@@ -41,7 +41,6 @@ visits = st.integers(0, 4).flatmap(lambda n: st.builds(
     st.lists(u32, min_size=n, max_size=n).map(tuple)))
 radio = st.builds(RadioMessage, u32, u32, u32, st.integers(-1, 2**40), stages, u32, f64, f64,
                   f64, fragment, st.none() | st.tuples(f64, f64), visits, visits, points)
-move = st.builds(MoveCommand, u32, u32, f64, f64, f64, f64, f64)
 status = st.builds(RobotStatus, u32, u32, stages, st.booleans(), f64, f64, f64, f64, f64, u32,
                    u32, u32, u32, st.sampled_from(["paper", "split", ""]), u32)
 
@@ -71,10 +70,20 @@ def test_radio_batch_round_trip(step, robot_id, batch):
     assert convert.batch_from_msg(msg) == batch
 
 
+@settings(max_examples=60, deadline=None)
+@given(observation, st.lists(radio, max_size=4))
+def test_an_observation_carries_the_robots_inbox(o, inbox):
+    msg = through_the_wire(convert.observation_to_msg(o, [convert.radio_to_msg(r) for r in inbox]))
+    assert convert.observation_from_msg(msg) == o
+    assert convert.radio_from_msgs(msg.radio) == inbox
+
+
 @settings(max_examples=150, deadline=None)
-@given(move)
-def test_move_command_round_trip(c):
-    assert convert.move_from_msg(through_the_wire(convert.move_to_msg(c))) == c
+@given(status)
+def test_a_state_on_the_wire_carries_the_robots_move(s):
+    """The world moves a robot by its state: where it goes, the grid it senses next."""
+    got = convert.status_from_msg(through_the_wire(convert.status_to_msg(s))).move
+    assert got == s.move == MoveCommand(s.step, s.robot_id, s.x, s.y, s.theta, s.qx, s.qy)
 
 
 @settings(max_examples=150, deadline=None)

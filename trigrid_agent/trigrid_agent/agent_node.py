@@ -57,7 +57,6 @@ class AgentNode(Node):
         self.started = False  # got a first step from the world
         self._last_step = -1
         q = topics.STEP_QOS
-        self._pub_move = self.create_publisher(tm.MoveCommand, topics.MOVE, q)
         self._pub_out = self.create_publisher(tm.RadioBatch, topics.OUTBOX, q)
         self._pub_state = self.create_publisher(tm.RobotState, topics.STATE, q)
         self._sub_obs = self.create_subscription(tm.Observation, topics.OBSERVATION,
@@ -74,7 +73,7 @@ class AgentNode(Node):
     def _announce(self) -> None:
         # READY means: the world's readers of all our topics are matched, so no reply of ours
         # can be dropped for want of discovery (the world checks the other direction).
-        pubs = (self._pub_move, self._pub_out, self._pub_state)
+        pubs = (self._pub_out, self._pub_state)
         unmatched = [p.topic_name for p in pubs if p.get_subscription_count() < 1]
         if unmatched:
             if not self._said_unmatched and time.monotonic() - self._up_at > UNMATCHED_AFTER:
@@ -105,8 +104,7 @@ class AgentNode(Node):
         reply = self.robot.step(convert.observation_from_msg(m), convert.radio_from_msgs(m.radio))
         self._last_step = m.step
         self._pub_out.publish(convert.batch_to_msg(m.step, self.robot_id, list(reply.outbox)))
-        self._pub_state.publish(convert.status_to_msg(reply.status))
-        self._pub_move.publish(convert.move_to_msg(reply.move))
+        self._pub_state.publish(convert.status_to_msg(reply.status))  # with the move
 
 
 WORLD_GONE_S = 3.0      # no world on our topics for this long after the start: exit

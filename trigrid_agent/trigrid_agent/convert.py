@@ -14,7 +14,6 @@ from trigrid_msgs import msg as tm
 from . import topics
 from .messages import (
     MapFragment,
-    MoveCommand,
     Neighbour,
     Observation,
     RadioMessage,
@@ -144,19 +143,6 @@ def batch_from_msg(m: tm.RadioBatch) -> list[RadioMessage]:
 
 def radio_from_msgs(messages: Sequence[tm.RadioMessage]) -> list[RadioMessage]:
     return [radio_from_msg(r) for r in messages]
-
-
-def move_to_msg(c: MoveCommand) -> tm.MoveCommand:
-    return tm.MoveCommand(
-        step=c.step, robot_id=c.robot_id, target=point(c.tx, c.ty),
-        grid=grid_msg(c.theta, c.qx, c.qy),
-    )
-
-
-def move_from_msg(m: tm.MoveCommand) -> MoveCommand:
-    return MoveCommand(
-        m.step, m.robot_id, m.target.x, m.target.y, m.grid.theta, m.grid.q.x, m.grid.q.y
-    )
 
 
 def status_to_msg(s: RobotStatus) -> tm.RobotState:

@@ -115,6 +115,13 @@ class RobotStatus:
     policy: str = ""
     targets_known: int = 0  # target search: the found targets this robot knows of
 
+    @property
+    def move(self) -> MoveCommand:
+        """The move the status announces: (x, y) is where the robot goes this step, the grid
+        the one it senses next. A robot's state is its move command on the wire."""
+        return MoveCommand(self.step, self.robot_id, self.x, self.y, self.theta, self.qx,
+                           self.qy)
+
 
 @dataclass(frozen=True)
 class StepReply:

@@ -32,7 +32,6 @@ from .messages import (
     SEARCH,
     VISITED,
     MapFragment,
-    MoveCommand,
     Observation,
     RadioMessage,
     RobotStatus,
@@ -430,10 +429,6 @@ class Robot:
                     finds=finds,
                 )
             )
-        move = MoveCommand(
-            obs.step, self.robot_id, target[0], target[1],
-            grid_next.theta, grid_next.qx, grid_next.qy,
-        )
         status = RobotStatus(
             step=obs.step,
             robot_id=self.robot_id,
@@ -451,4 +446,4 @@ class Robot:
             policy=self.params.policy,
             targets_known=len(self.finds.states),
         )
-        return StepReply(move, tuple(outbox), status)
+        return StepReply(status.move, tuple(outbox), status)

@@ -2,9 +2,9 @@
 
 Robot i talks only in its namespace (/robot_i unless started under another): the world
 publishes its observation, which carries its radio inbox (one message wakes the robot once a
-step), and the robot publishes its move, its radio outbox and its state. Nothing carries
-another robot's inbox, so a robot cannot overhear the radio: the world is the only relay
-(issue 4, isolation).
+step), and the robot publishes its radio outbox and its state, which carries its move (where
+it goes, the grid to sense next). Nothing carries another robot's inbox, so a robot cannot
+overhear the radio: the world is the only relay (issue 4, isolation).
 """
 
 from __future__ import annotations
@@ -44,9 +44,8 @@ def odom_frame(robot_id: int) -> str:
 # default, whatever `--ros-args -r __ns:=...` says otherwise), and they remap like any name.
 OBSERVATION = "observation"
 OUTBOX = "radio/outbox"
-MOVE = "move"
 STATE = "state"
-ROBOT_TOPICS = (OBSERVATION, OUTBOX, MOVE, STATE)
+ROBOT_TOPICS = (OBSERVATION, OUTBOX, STATE)
 _TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
@@ -90,10 +89,6 @@ def observation(robot_id: int, ns: str | None = None) -> str:
 
 def outbox(robot_id: int, ns: str | None = None) -> str:
     return _full(OUTBOX, robot_id, ns)
-
-
-def move(robot_id: int, ns: str | None = None) -> str:
-    return _full(MOVE, robot_id, ns)
 
 
 def state(robot_id: int, ns: str | None = None) -> str:

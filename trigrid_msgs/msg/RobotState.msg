@@ -1,4 +1,5 @@
-# A robot's own account of itself after step `step`, for the recording and the world's bookkeeping.
+# A robot's decision and its own account of itself at step `step`: the world moves it to
+# `position` and senses `grid` next; the rest is for the recording and the world's bookkeeping.
 uint8 READY=0
 uint8 CONSENSUS=1
 uint8 SEARCH=2
@@ -7,8 +8,8 @@ uint32 robot_id
 uint8 stage
 uint32 grid_origin            # stage 2: id of the robot that fixed this grid; 0 in stage 1
 bool stopped                  # stop rule (5): the robot knows of no unvisited vertex
-Grid grid                     # own frame
-geometry_msgs/Point position  # own frame
+Grid grid                     # own frame: the grid whose vertices the world reports next step
+geometry_msgs/Point position  # own frame: where the robot goes (its current position to stay)
 uint32 known_vertices
 uint32 visited_vertices
 uint32 open_vertices

@@ -46,7 +46,6 @@ def run_topics(robot_ids: list[int], namespaces: dict[int, str] | None = None
     for i in robot_ids:
         out += [
             (topics.observation(i, ns.get(i)), tm.Observation, q),
-            (topics.move(i, ns.get(i)), tm.MoveCommand, q),
             (topics.outbox(i, ns.get(i)), tm.RadioBatch, q),
             (topics.state(i, ns.get(i)), tm.RobotState, q),
             (scene.pose_topic(i), PoseStamped, q),
@@ -175,7 +174,6 @@ class DirectRecorder:
             r = replies[i]
             self._write(topics.outbox(i), convert.batch_to_msg(r.move.step, i, list(r.outbox)))
             self._write(topics.state(i), convert.status_to_msg(r.status))
-            self._write(topics.move(i), convert.move_to_msg(r.move))
         for name, msg in step_messages(world, self._scene):
             self._write(name, msg)
 

@@ -1,9 +1,10 @@
 """The world node: runs the clock, is the radio, simulates sensing and motion, records the run.
 
 Each step it publishes every live robot's observation (with its radio inbox), waits for each
-robot's move, outbox and state (robots that miss `step_timeout` are marked lost), then
-advances the pure World. Every message it sends or receives goes to the bag byte for byte: it subscribes
-raw, records, then deserializes; it serializes once, records, then publishes the same bytes.
+robot's outbox and state (which holds its move; robots that miss `step_timeout` are marked
+lost), then advances the pure World. Every message it sends or receives goes to the bag byte
+for byte: it subscribes raw, records, then deserializes; it serializes once, records, then
+publishes the same bytes.
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ from .run_record import (
 from .world import World
 
 Progress = Callable[[World], None]
+REPLIES = 2  # messages a robot sends a step: its outbox and its state (which holds its move)
 
 
 def robot_namespaces(robot_ids: list[int], given: list[str] | None) -> dict[int, str]:
@@ -122,8 +124,7 @@ class WorldNode(Node):
         incoming = {}
         self._subs: dict[str, object] = {}
         for i, ns in self.ns.items():
-            incoming |= {topics.move(i, ns): (i, "move"), topics.outbox(i, ns): (i, "outbox"),
-                         topics.state(i, ns): (i, "state")}
+            incoming |= {topics.outbox(i, ns): (i, "outbox"), topics.state(i, ns): (i, "state")}
         for name, mtype, qos in run_topics(self.world.robot_ids, self.ns):
             self.bag.add_topic(name, type_name(mtype), qos)
             if name in incoming:
@@ -206,7 +207,7 @@ class WorldNode(Node):
                               if heard else ""))
             return
         if now - self._step_started > self.step_timeout:
-            late = sorted(i for i in self.world.live if len(self._replies.get(i, {})) < 3)
+            late = sorted(i for i in self.world.live if len(self._replies.get(i, {})) < REPLIES)
             for i in late:
                 self.get_logger().warning(
                     f"robot {i} missed the {self.step_timeout:.1f} s deadline at step "
@@ -256,16 +257,14 @@ class WorldNode(Node):
         return msgs
 
     def _maybe_advance(self) -> None:
-        if any(len(self._replies.get(i, {})) < 3 for i in self.world.live):
+        if any(len(self._replies.get(i, {})) < REPLIES for i in self.world.live):
             return
-        replies = {
-            i: StepReply(
-                convert.move_from_msg(r["move"]),  # type: ignore[arg-type]
-                self._outbox(r["outbox"]),  # type: ignore[arg-type]
-                convert.status_from_msg(r["state"]),  # type: ignore[arg-type]
-            )
-            for i, r in self._replies.items() if i in self.world.live
-        }
+        replies = {}
+        for i, r in self._replies.items():
+            if i in self.world.live:
+                status = convert.status_from_msg(r["state"])  # type: ignore[arg-type]
+                outbox = self._outbox(r["outbox"])  # type: ignore[arg-type]
+                replies[i] = StepReply(status.move, outbox, status)
         self.world.advance(replies)
         # This step's ground truth and scene are built now, before the next step starts (it
         # may let a restarted robot rejoin); they are serialised and published after the
