@@ -125,6 +125,11 @@ class RobotStatus:
 
 @dataclass(frozen=True)
 class StepReply:
-    move: MoveCommand
     outbox: tuple[RadioMessage, ...]
     status: RobotStatus
+
+    @property
+    def move(self) -> MoveCommand:
+        """Read from the status, as the world node reads it from a robot's state message:
+        one source for both engines."""
+        return self.status.move

@@ -446,4 +446,4 @@ class Robot:
             policy=self.params.policy,
             targets_known=len(self.finds.states),
         )
-        return StepReply(status.move, tuple(outbox), status)
+        return StepReply(tuple(outbox), status)

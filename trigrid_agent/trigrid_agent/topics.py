@@ -45,7 +45,6 @@ def odom_frame(robot_id: int) -> str:
 OBSERVATION = "observation"
 OUTBOX = "radio/outbox"
 STATE = "state"
-ROBOT_TOPICS = (OBSERVATION, OUTBOX, STATE)
 _TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 

@@ -3,7 +3,7 @@ import math
 import numpy as np
 
 from trigrid_agent.grid import Grid
-from trigrid_agent.messages import CONSENSUS, MoveCommand, RadioMessage, RobotStatus, StepReply
+from trigrid_agent.messages import CONSENSUS, RadioMessage, RobotStatus, StepReply
 from trigrid_world.mapfile import parse
 from trigrid_world.world import World, WorldConfig, random_starts
 
@@ -20,11 +20,7 @@ start: [[1,1],[2.5,1],[8,8]]
 def reply(world, i, target_world, msgs=()):
     f = world.frames[i]
     tx, ty = f.from_world(target_world)
-    return StepReply(
-        MoveCommand(world.k, i, tx, ty, 0.0, 0.0, 0.0),
-        tuple(msgs),
-        RobotStatus(world.k, i, CONSENSUS, False, 0.0, 0.0, 0.0, tx, ty),
-    )
+    return StepReply(tuple(msgs), RobotStatus(world.k, i, CONSENSUS, False, 0.0, 0.0, 0.0, tx, ty))
 
 
 def test_random_starts_are_in_free_space_and_connected():

@@ -353,6 +353,7 @@ class World:
         return list(seen[key])
 
     def _sense_fresh(self, i: int, g: Grid, p: XY) -> list[SensedVertex]:
+        """Sensing with no cache, shared or own: what the tests hold the caches to."""
         return self._in_frame(i, self._sense_world(g, p))
 
     def _in_frame(self, i: int, world: tuple[tuple[float, float, bool, bool], ...]

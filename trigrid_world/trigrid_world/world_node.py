@@ -264,7 +264,7 @@ class WorldNode(Node):
             if i in self.world.live:
                 status = convert.status_from_msg(r["state"])  # type: ignore[arg-type]
                 outbox = self._outbox(r["outbox"])  # type: ignore[arg-type]
-                replies[i] = StepReply(status.move, outbox, status)
+                replies[i] = StepReply(outbox, status)
         self.world.advance(replies)
         # This step's ground truth and scene are built now, before the next step starts (it
         # may let a restarted robot rejoin); they are serialised and published after the
