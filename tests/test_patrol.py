@@ -266,16 +266,19 @@ def test_cycle_robots_end_up_evenly_spaced_on_one_walk():
 def test_edge_masks_survive_adopting_the_same_lattice_in_another_basis(k, a, b, theta):
     """A robot that adopts a grid of the same lattice (theta + k 60 degrees, q moved by a
     lattice vector) keeps its edge masks: each blocked edge is the same pair of points."""
-    from trigrid_agent.robot import _turn
+    from trigrid_agent.grid import label_map
 
     old = Grid(theta, 0.3, -1.2, 1.0)
     qx, qy = old.vertex((a, b))
     new = Grid(theta + k * math.pi / 3, qx, qy, 1.0)
-    turn = _turn(old, new)
+    relabel = label_map(old, new, 1e-9)
+    assert relabel is not None
+    turn = relabel.turn
     u = (2, -1)
     for i, (da, db) in enumerate(NEIGHBOUR_OFFSETS):
         w_old = old.vertex((u[0] + da, u[1] + db))
         nu = new.label(old.vertex(u))
+        assert relabel(u) == nu
         dj = NEIGHBOUR_OFFSETS[turn[i]]
         w_new = new.vertex((nu[0] + dj[0], nu[1] + dj[1]))
         assert math.dist(w_old, w_new) < 1e-9

@@ -31,16 +31,21 @@ points = st.lists(st.tuples(f64, f64), max_size=3).map(tuple)
 observation = st.builds(Observation, u32, u32, f64, f64, st.booleans(),
                         st.lists(neighbour, max_size=4).map(tuple),
                         st.lists(sensed, max_size=6).map(tuple), st.booleans(), points)
-fragment = st.integers(0, 5).flatmap(lambda n: st.builds(
-    MapFragment, st.lists(f64, min_size=n, max_size=n).map(tuple),
-    st.lists(f64, min_size=n, max_size=n).map(tuple),
-    st.lists(states, min_size=n, max_size=n).map(tuple)))
-visits = st.integers(0, 4).flatmap(lambda n: st.builds(
-    ValueFragment, st.lists(f64, min_size=n, max_size=n).map(tuple),
-    st.lists(f64, min_size=n, max_size=n).map(tuple),
-    st.lists(u32, min_size=n, max_size=n).map(tuple)))
+i32 = st.integers(-2**31, 2**31 - 1)
+label = st.tuples(i32, i32)
+
+
+def labelled(kind, values, most: int):
+    """A fragment: n labels and n values."""
+    return st.integers(0, most).flatmap(lambda n: st.builds(
+        kind, st.lists(label, min_size=n, max_size=n).map(tuple),
+        st.lists(values, min_size=n, max_size=n).map(tuple)))
+
+
 radio = st.builds(RadioMessage, u32, u32, u32, st.integers(-1, 2**40), stages, u32, f64, f64,
-                  f64, fragment, st.none() | st.tuples(f64, f64), visits, visits, points)
+                  f64, labelled(MapFragment, states, 5), st.none() | label,
+                  labelled(ValueFragment, u32, 4), labelled(ValueFragment, u32, 4),
+                  labelled(ValueFragment, st.just(1), 3))
 status = st.builds(RobotStatus, u32, u32, stages, st.booleans(), f64, f64, f64, f64, f64, u32,
                    u32, u32, u32, st.sampled_from(["paper", "split", ""]), u32)
 
@@ -94,7 +99,7 @@ def test_robot_status_round_trip(s):
 
 def test_the_core_constants_are_the_msg_constants():
     assert (messages.BLOCKED, messages.OPEN, messages.VISITED) == (
-        tm.MapEntry.BLOCKED, tm.MapEntry.OPEN, tm.MapEntry.VISITED)
+        tm.MapFragment.BLOCKED, tm.MapFragment.OPEN, tm.MapFragment.VISITED)
     assert (messages.CONSENSUS, messages.SEARCH) == (tm.RobotState.CONSENSUS,
                                                      tm.RobotState.SEARCH)
     assert messages.BLOCKED < messages.OPEN < messages.VISITED   # merging takes the maximum

@@ -10,6 +10,7 @@ from trigrid_agent.grid import (
     Grid,
     heading_difference,
     is_neighbour,
+    label_map,
     mean_heading,
     neighbours,
     same_lattice,
@@ -122,3 +123,28 @@ def test_label_fast_path_and_snap_agree_with_the_nearest_vertex(theta, qx, qy, s
 def test_snap_refuses_a_tolerance_it_cannot_honour():
     with pytest.raises(ValueError, match="below 0.4"):
         Grid(0.0, 0.0, 0.0, 1.0).snap([0.0], [0.0], 0.5)
+
+
+@given(st.integers(0, 5), st.integers(-9, 9), st.integers(-9, 9), angle, coord, coord,
+       st.floats(1e-3, 1e3), st.integers(-4000, 4000), st.integers(-4000, 4000))
+def test_a_label_map_is_exact_however_far_the_label(k, da, db, theta, qx, qy, side, a, b):
+    """Radio fragments carry the sender's labels: mapped, each must name the very vertex the
+    sender meant, thousands of sides away, and an edge direction the same edge."""
+    old = Grid(theta, qx, qy, side)
+    new = Grid(theta + k * math.pi / 3, *old.vertex((da, db)), side)
+    relabel = label_map(old, new, 1e-9)
+    assert relabel is not None and relabel.identity == (k % 6 == 0 and (da, db) == (0, 0))
+    mine = relabel((a, b))
+    assert math.dist(new.vertex(mine), old.vertex((a, b))) < 1e-6 * side * (1 + abs(a) + abs(b))
+    for i, (ea, eb) in enumerate(NEIGHBOUR_OFFSETS):
+        ta, tb = NEIGHBOUR_OFFSETS[relabel.turn[i]]
+        assert relabel((a + ea, b + eb)) == (mine[0] + ta, mine[1] + tb)
+        assert relabel.mask(1 << i) == 1 << relabel.turn[i]
+    assert relabel.mask(0b111111) == 0b111111
+
+
+def test_no_label_map_between_two_lattices():
+    g = Grid(0.2, 0.0, 0.0, 1.0)
+    assert label_map(g, Grid(0.2, 0.5, 0.0, 1.0), 1e-6) is None     # shifted off the vertices
+    assert label_map(g, Grid(0.25, 0.0, 0.0, 1.0), 1e-6) is None    # turned off the lattice
+    assert label_map(g, Grid(0.2, 0.0, 0.0, 1.0), 1e-6).identity

@@ -10,9 +10,11 @@ from trigrid_agent import convert, wire_size
 from trigrid_agent.messages import MapFragment, RadioMessage, ValueFragment
 
 
+def labels(rng: np.random.Generator, n: int) -> tuple[tuple[int, int], ...]:
+    return tuple((int(a), int(b)) for a, b in rng.integers(-2**31, 2**31, (n, 2)))
+
+
 def random_message(rng: np.random.Generator, entries: int, target: bool) -> RadioMessage:
-    xs = tuple(float(v) for v in rng.normal(0, 10, entries))
-    ys = tuple(float(v) for v in rng.normal(0, 10, entries))
     states = tuple(int(v) for v in rng.integers(1, 4, entries))
     visits, edges, finds = (int(rng.choice([0, 0, 1, 5, 40])) for _ in range(3))
     return RadioMessage(
@@ -20,15 +22,12 @@ def random_message(rng: np.random.Generator, entries: int, target: bool) -> Radi
         seq=int(rng.integers(0, 2**32)), ack=int(rng.integers(-1, 2**40)),
         stage=int(rng.integers(1, 3)), origin=int(rng.integers(0, 200)),
         theta=float(rng.uniform(-4, 4)), qx=float(rng.normal()), qy=float(rng.normal()),
-        map=MapFragment(xs, ys, states),
-        target=(float(rng.normal()), float(rng.normal())) if target else None,
-        visits=ValueFragment(tuple(float(v) for v in rng.normal(0, 10, visits)),
-                             tuple(float(v) for v in rng.normal(0, 10, visits)),
+        map=MapFragment(labels(rng, entries), states),
+        target=labels(rng, 1)[0] if target else None,
+        visits=ValueFragment(labels(rng, visits),
                              tuple(int(v) for v in rng.integers(0, 2**32, visits))),
-        edges=ValueFragment(tuple(float(v) for v in rng.normal(0, 10, edges)),
-                            tuple(float(v) for v in rng.normal(0, 10, edges)),
-                            tuple(int(v) for v in rng.integers(1, 65, edges))),
-        finds=tuple((float(a), float(b)) for a, b in rng.normal(0, 10, (finds, 2))),
+        edges=ValueFragment(labels(rng, edges), tuple(int(v) for v in rng.integers(1, 65, edges))),
+        finds=ValueFragment(labels(rng, finds), (1,) * finds),
     )
 
 

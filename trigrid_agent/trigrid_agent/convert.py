@@ -12,6 +12,7 @@ from std_msgs.msg import Header
 from trigrid_msgs import msg as tm
 
 from . import topics
+from .grid import Label
 from .messages import (
     MapFragment,
     Neighbour,
@@ -82,16 +83,21 @@ def observation_from_msg(m: tm.Observation) -> Observation:
     )
 
 
-def _values_to_msg(f: ValueFragment) -> list[tm.VertexValue]:
-    return [tm.VertexValue(x=x, y=y, value=v) for x, y, v in zip(f.x, f.y, f.value, strict=True)]
+def _labels(labels: Sequence[Label]) -> tuple[list[int], list[int]]:
+    return [lb[0] for lb in labels], [lb[1] for lb in labels]
 
 
-def _values_from_msg(values: list[tm.VertexValue]) -> ValueFragment:
-    return ValueFragment(tuple(v.x for v in values), tuple(v.y for v in values),
-                         tuple(v.value for v in values))
+def _values_to_msg(f: ValueFragment) -> tm.ValueFragment:
+    a, b = _labels(f.labels)
+    return tm.ValueFragment(a=a, b=b, value=f.value)
+
+
+def _values_from_msg(f: tm.ValueFragment) -> ValueFragment:
+    return ValueFragment(tuple(zip(f.a, f.b, strict=True)), tuple(f.value))
 
 
 def radio_to_msg(r: RadioMessage) -> tm.RadioMessage:
+    a, b = _labels(r.map.labels)
     return tm.RadioMessage(
         sender=r.sender,
         receiver=r.receiver,
@@ -101,13 +107,13 @@ def radio_to_msg(r: RadioMessage) -> tm.RadioMessage:
         grid_origin=r.origin,
         theta=r.theta,
         q=point(r.qx, r.qy),
-        map=[tm.MapEntry(x=x, y=y, state=st)
-             for x, y, st in zip(r.map.x, r.map.y, r.map.state, strict=True)],
+        map=tm.MapFragment(a=a, b=b, state=r.map.state),
         has_target=r.target is not None,
-        target=point(*r.target) if r.target is not None else point(0.0, 0.0),
+        target_a=r.target[0] if r.target is not None else 0,
+        target_b=r.target[1] if r.target is not None else 0,
         visits=_values_to_msg(r.visits),
         edges=_values_to_msg(r.edges),
-        finds=[point(x, y) for x, y in r.finds],
+        finds=_values_to_msg(r.finds),
     )
 
 
@@ -122,12 +128,11 @@ def radio_from_msg(m: tm.RadioMessage) -> RadioMessage:
         theta=m.theta,
         qx=m.q.x,
         qy=m.q.y,
-        map=MapFragment(tuple(e.x for e in m.map), tuple(e.y for e in m.map),
-                        tuple(e.state for e in m.map)),
-        target=(m.target.x, m.target.y) if m.has_target else None,
+        map=MapFragment(tuple(zip(m.map.a, m.map.b, strict=True)), tuple(m.map.state)),
+        target=(m.target_a, m.target_b) if m.has_target else None,
         visits=_values_from_msg(m.visits),
         edges=_values_from_msg(m.edges),
-        finds=tuple((p.x, p.y) for p in m.finds),
+        finds=_values_from_msg(m.finds),
     )
 
 

@@ -173,6 +173,49 @@ def same_lattice(a: Grid, b: Grid, tolerance: float) -> bool:
     )
 
 
+@dataclass(frozen=True)
+class LabelMap:
+    """One grid's labels as another's, for two grids of one lattice: label (a, b) is
+    o + a*u + b*v, integers only, so it is exact however far the label lies from q (rounding
+    would grow with the distance if each vertex went through a point). Radio fragments carry
+    labels of the sender's grid; a receiver maps each message's with one of these."""
+
+    o: Label
+    u: Label
+    v: Label
+
+    @property
+    def identity(self) -> bool:
+        return self.o == (0, 0) and self.u == (1, 0) and self.v == (0, 1)
+
+    def __call__(self, label: Label) -> Label:
+        (ox, oy), (ux, uy), (vx, vy) = self.o, self.u, self.v
+        a, b = label
+        return (ox + a * ux + b * vx, oy + a * uy + b * vy)
+
+    @functools.cached_property
+    def turn(self) -> tuple[int, ...]:
+        """Direction i of the source grid is direction turn[i] of the target's."""
+        (ux, uy), (vx, vy) = self.u, self.v
+        return tuple(NEIGHBOUR_OFFSETS.index((a * ux + b * vx, a * uy + b * vy))
+                     for a, b in NEIGHBOUR_OFFSETS)
+
+    def mask(self, mask: int) -> int:
+        """A 6-bit mask over the source's directions (bit i: NEIGHBOUR_OFFSETS[i]) as one over
+        the target's."""
+        return sum(1 << j for i, j in enumerate(self.turn) if mask >> i & 1)
+
+
+def label_map(src: Grid, dst: Grid, tolerance: float) -> LabelMap | None:
+    """The map from `src`'s labels to `dst`'s, or None when they are not one lattice within
+    `tolerance` (radians, sides)."""
+    if not same_lattice(dst, src, tolerance):
+        return None
+    o = dst.label(src.vertex((0, 0)))
+    e1, e2 = dst.label(src.vertex((1, 0))), dst.label(src.vertex((0, 1)))
+    return LabelMap(o, (e1[0] - o[0], e1[1] - o[1]), (e2[0] - o[0], e2[1] - o[1]))
+
+
 def neighbours(label: Label) -> list[Label]:
     a, b = label
     return [(a + da, b + db) for da, db in NEIGHBOUR_OFFSETS]

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from .grid import Label
+
 CONSENSUS = 1
 SEARCH = 2
 
@@ -47,8 +49,9 @@ class Observation:
 
 @dataclass(frozen=True)
 class MapFragment:
-    x: tuple[float, ...] = ()
-    y: tuple[float, ...] = ()
+    """Map states a receiver may lack, at labels of the grid its message carries."""
+
+    labels: tuple[Label, ...] = ()
     state: tuple[int, ...] = ()
 
     def __len__(self) -> int:
@@ -57,11 +60,10 @@ class MapFragment:
 
 @dataclass(frozen=True)
 class ValueFragment:
-    """Vertex values a receiver may lack (last visit steps, edge masks): link-frame positions
-    and the value of each."""
+    """Vertex values a receiver may lack (last visit steps, edge masks, finds), at labels of
+    the grid its message carries."""
 
-    x: tuple[float, ...] = ()
-    y: tuple[float, ...] = ()
+    labels: tuple[Label, ...] = ()
     value: tuple[int, ...] = ()
 
     def __len__(self) -> int:
@@ -70,6 +72,9 @@ class ValueFragment:
 
 @dataclass(frozen=True)
 class RadioMessage:
+    """One robot-to-robot message. The grid (theta, q) is in the link frame (Remark 3.1);
+    every vertex it names is a label of that grid, so nothing in it needs a shared frame."""
+
     sender: int
     receiver: int
     seq: int
@@ -80,10 +85,10 @@ class RadioMessage:
     qx: float
     qy: float
     map: MapFragment = field(default_factory=MapFragment)
-    target: tuple[float, float] | None = None  # the sender's declared target, link frame
+    target: Label | None = None  # the sender's declared target
     visits: ValueFragment = field(default_factory=ValueFragment)  # patrol: last visits
     edges: ValueFragment = field(default_factory=ValueFragment)   # blocked-edge masks
-    finds: tuple[tuple[float, float], ...] = ()  # target search: found targets, link frame
+    finds: ValueFragment = field(default_factory=ValueFragment)   # targets found (value 1)
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ import numpy as np
 
 from . import consensus, policy
 from .frames import Link
-from .grid import NEIGHBOUR_OFFSETS, Grid, Label, Point, is_neighbour, same_lattice
+from .grid import NEIGHBOUR_OFFSETS, Grid, Label, LabelMap, Point, is_neighbour, label_map
 from .messages import (
     BLOCKED,
     CONSENSUS,
@@ -85,16 +85,8 @@ class RobotParams:
             raise ValueError("targets are for a search: a patrol never stops")
 
 
-def _turn(old: Grid, new: Grid) -> list[int]:
-    """Direction i of the old grid's basis is direction turn[i] of the new one (one lattice,
-    whose bases may differ by a multiple of 60 degrees)."""
-    origin = old.vertex((0, 0))
-    at = new.label(origin)
-    out = []
-    for da, db in NEIGHBOUR_OFFSETS:
-        b = new.label(old.vertex((da, db)))
-        out.append(NEIGHBOUR_OFFSETS.index((b[0] - at[0], b[1] - at[1])))
-    return out
+def _fragment(values: dict[Label, int]) -> ValueFragment:
+    return ValueFragment(tuple(values), tuple(values.values())) if values else ValueFragment()
 
 
 @dataclass
@@ -180,24 +172,21 @@ class Robot:
             return False
         assert self.grid is not None
         old, new = self.grid, best.grid
-        relabel = self.stage == SEARCH and same_lattice(
-            old, new, self.params.consensus_tolerance * 100)
+        relabel = label_map(old, new, self._lattice_tolerance) if self.stage == SEARCH else None
         fresh, visits, finds, edges = RobotMap(), Raises(), Raises(), Raises()
-        if relabel:
+        if relabel is not None:
             for mine, theirs in ((self.robot_map, fresh), (self.visits, visits),
                                  (self.finds, finds)):
                 for label, value in mine.states.items():
-                    theirs.mark(new.label(old.vertex(label)), value)
-            turn = _turn(old, new)
+                    theirs.mark(relabel(label), value)
             for label, value in self.edges.states.items():
-                mask = sum(1 << turn[i] for i in range(6) if (value - 1) >> i & 1)
-                edges.mark(new.label(old.vertex(label)), 1 + mask)
+                edges.mark(relabel(label), 1 + relabel.mask(value - 1))
         self.robot_map, self.visits, self.finds, self.edges = fresh, visits, finds, edges
         self.peers = {}
         self._labels = {lb: lb for lb in fresh.states}
         self.policy.reset()
         self.grid, self.origin, self.stage = new, best.origin, SEARCH
-        return not relabel
+        return relabel is None
 
     def _consensus_step(
         self, obs: Observation, pos: Point, decoded: list[Decoded]
@@ -327,61 +316,58 @@ class Robot:
             ledger.acknowledge(m.ack)
         qx, qy = link.decode_point(m.qx, m.qy)
         grid = Grid(link.decode_angle(m.theta) % (2 * math.pi), qx, qy, self.params.side)
-        entries: list[tuple[Label, int]] = []
-        target = None
-        visits: list[tuple[Label, int]] = []
-        edges: list[tuple[Label, int]] = []
-        finds: list[tuple[Label, int]] = []
-        if self.grid is not None and self.stage == SEARCH and m.origin == self.origin:
-            if len(m.map):
-                labels = self._snap(link, m.map.x, m.map.y)
-                for label, state in zip(labels, m.map.state, strict=True):
-                    if label is not None:
-                        entries.append((label, int(state)))
-                    else:
-                        self.rejected_entries += 1
-                ledger.learn(entries)
-            if m.target is not None:
-                target = self._snap(link, [m.target[0]], [m.target[1]])[0]
-            if len(m.visits):
-                visits = self._values(link, m.visits)
-                ledger.visits.learn(visits)
-            if len(m.edges):
-                edges = self._values(link, m.edges)
-                ledger.edges.learn(edges)
-            if m.finds:
-                labels = self._snap(link, [p[0] for p in m.finds], [p[1] for p in m.finds])
-                finds = [(lb, 1) for lb in labels if lb is not None]
-                ledger.finds.learn(finds)
-        return Decoded(m.sender, m.stage, m.origin, grid, entries, target, visits, edges, finds)
+        decoded = Decoded(m.sender, m.stage, m.origin, grid, [])
+        if self.grid is None or self.stage != SEARCH or m.origin != self.origin:
+            return decoded
+        # a peer's grid changes only with its origin (a new ledger), ours only with ours
+        # (every ledger dropped): one map per ledger
+        relabel = ledger.relabel or label_map(grid, self.grid, self._lattice_tolerance)
+        ledger.relabel = relabel
+        if relabel is None:  # one origin is one lattice: this cannot happen but by corruption
+            self.rejected_entries += sum(map(len, (m.map, m.visits, m.edges, m.finds)))
+            return decoded
+        if len(m.map):
+            decoded.entries = list(zip(self._mapped(relabel, m.map.labels), m.map.state,
+                                       strict=True))
+            ledger.learn(decoded.entries)
+        if m.target is not None:
+            decoded.target = self._mapped(relabel, (m.target,))[0]
+        if len(m.visits):
+            decoded.visits = self._values(relabel, m.visits)
+            ledger.visits.learn(decoded.visits)
+        if len(m.edges):
+            decoded.edges = self._values(relabel, m.edges)
+            if not relabel.identity:
+                decoded.edges = [(lb, 1 + relabel.mask(v - 1)) for lb, v in decoded.edges]
+            ledger.edges.learn(decoded.edges)
+        if len(m.finds):
+            decoded.finds = self._values(relabel, m.finds)
+            ledger.finds.learn(decoded.finds)
+        return decoded
 
-    def _values(self, link: Link, fragment: ValueFragment) -> list[tuple[Label, int]]:
-        labels = self._snap(link, fragment.x, fragment.y)
-        return [(lb, int(v)) for lb, v in zip(labels, fragment.value, strict=True)
-                if lb is not None]
+    @property
+    def _lattice_tolerance(self) -> float:
+        """Grids of one origin are one lattice up to rounding; this much is rounding."""
+        return self.params.consensus_tolerance * 100
 
-    def _snap(self, link: Link, xs, ys) -> list[Label | None]:
-        """Link-frame points as labels of our grid (None: no vertex within SNAP)."""
-        assert self.grid is not None
-        px, py = link.decode_points(xs, ys)
-        return self._shared(self.grid.snap(px, py, SNAP))
+    def _values(self, relabel: LabelMap, fragment: ValueFragment) -> list[tuple[Label, int]]:
+        return list(zip(self._mapped(relabel, fragment.labels), fragment.value, strict=True))
+
+    def _mapped(self, relabel: LabelMap, labels: tuple[Label, ...]) -> list[Label]:
+        """The sender's labels as ours, as the objects this robot already holds for them."""
+        known = self._labels
+        if relabel.identity:
+            return [known.setdefault(lb, lb) for lb in labels]
+        return [known.setdefault(lb, lb) for lb in map(relabel, labels)]
 
     def _shared(self, labels: list[Label | None]) -> list[Label | None]:
         """The same labels, as the objects this robot already holds for them."""
         known = self._labels
         return [None if lb is None else known.setdefault(lb, lb) for lb in labels]
 
-    def _fragment(self, link: Link, values: dict[Label, int]) -> ValueFragment:
-        if not values:
-            return ValueFragment()
-        return ValueFragment(*self._encode(link, values), tuple(values.values()))
-
-    def _encode(self, link: Link, labels) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        """Labels of our grid as link-frame points (what a receiver decodes)."""
-        assert self.grid is not None
-        pts = [self.grid.vertex(lb) for lb in labels]
-        xs, ys = link.encode_points([p[0] for p in pts], [p[1] for p in pts])
-        return tuple(xs), tuple(ys)
+    def _shares_with(self, ledger: PeerLedger) -> bool:
+        """Fragments go to a peer in stage 2 on our grid (our origin), as far as we know."""
+        return self.stage == SEARCH and ledger.stage == SEARCH and ledger.origin == self.origin
 
     def _reply(self, obs: Observation, target: Point, grid_next: Grid) -> StepReply:
         _, links = self._geometry[obs.step]
@@ -390,27 +376,20 @@ class Robot:
         for peer in sorted(links):
             link = links[peer]
             ledger = self._ledger(peer)
-            fragment, visits, edges, finds = MapFragment(), ValueFragment(), ValueFragment(), ()
-            if self.stage == SEARCH and ledger.stage == SEARCH and ledger.origin == self.origin:
+            fragment, visits, edges, finds = (MapFragment(), ValueFragment(), ValueFragment(),
+                                              ValueFragment())
+            if self._shares_with(ledger):
                 # an ack is back 2 + 2 * delay steps after the message went out
                 patience = 2 + 2 * self.params.max_delay
                 delta = ledger.outgoing(self.robot_map, obs.step, patience)
                 if delta:
-                    fragment = MapFragment(*self._encode(link, delta), tuple(delta.values()))
+                    fragment = MapFragment(tuple(delta), tuple(delta.values()))
                 if self.policy.uses_visits:
-                    visits = self._fragment(link, ledger.visits.outgoing(
-                        self.visits, obs.step, patience))
+                    visits = _fragment(ledger.visits.outgoing(self.visits, obs.step, patience))
                 if self.policy.uses_edges:
-                    edges = self._fragment(link, ledger.edges.outgoing(
-                        self.edges, obs.step, patience))
-                found = ledger.finds.outgoing(self.finds, obs.step, patience)
-                if found:
-                    finds = tuple(zip(*self._encode(link, found), strict=True))
+                    edges = _fragment(ledger.edges.outgoing(self.edges, obs.step, patience))
+                finds = _fragment(ledger.finds.outgoing(self.finds, obs.step, patience))
             qx, qy = link.encode_point(grid_next.qx, grid_next.qy)
-            declared = None
-            if claim is not None:
-                (tx,), (ty,) = self._encode(link, [claim])
-                declared = (tx, ty)
             outbox.append(
                 RadioMessage(
                     sender=self.robot_id,
@@ -423,7 +402,7 @@ class Robot:
                     qx=float(qx),
                     qy=float(qy),
                     map=fragment,
-                    target=declared,
+                    target=claim,
                     visits=visits,
                     edges=edges,
                     finds=finds,

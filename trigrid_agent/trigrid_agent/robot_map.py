@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
-from .grid import Label
+from .grid import Label, LabelMap
 from .messages import BLOCKED, OPEN, VISITED
 
 STATES = (BLOCKED, OPEN, VISITED)
@@ -118,6 +118,7 @@ class PeerLedger(Ledger):
     stage: int = 0                                  # peer's stage, from its last message
     origin: int = 0                                 # peer's grid origin, ditto
     last_seq: int = -1                              # seq of the newest message from the peer
+    relabel: LabelMap | None = None                 # its labels as ours, once both are stage 2
     visits: Ledger = field(default_factory=Ledger)
     edges: Ledger = field(default_factory=Ledger)
     finds: Ledger = field(default_factory=Ledger)

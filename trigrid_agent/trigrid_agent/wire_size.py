@@ -20,9 +20,9 @@ from .messages import RadioMessage
 
 ENCAPSULATION = 4      # CDR header: representation id and options
 _POINT = 24            # geometry_msgs/Point: three float64
-_ENTRY = 17            # MapEntry: float64 x, float64 y, uint8 state
-_VALUE = 20            # VertexValue: float64 x, float64 y, uint32 value
-_TAIL = (_VALUE, _VALUE, _POINT)  # the sequences after the target: visits, edges, finds
+# a fragment is parallel sequences (int32 a, int32 b, then the values); one column's item size
+_MAP = (4, 4, 1)       # MapFragment: a, b, uint8 state
+_VALUE = (4, 4, 4)     # ValueFragment: a, b, uint32 value
 
 
 def _align(offset: int, size: int) -> int:
@@ -30,36 +30,34 @@ def _align(offset: int, size: int) -> int:
 
 
 def _to_map(offset: int) -> int:
-    """From the start of a RadioMessage to the end of its map's length field."""
+    """From the start of a RadioMessage to the start of its map."""
     o = _align(offset, 4) + 12           # sender, receiver, seq: uint32
     o = _align(o, 8) + 8                 # ack: int64
     o += 1                               # stage: uint8
     o = _align(o, 4) + 4                 # grid_origin: uint32
     o = _align(o, 8) + 8                 # theta: float64
-    o = _align(o, 8) + _POINT            # q
-    return _align(o, 4) + 4              # map: sequence length
+    return _align(o, 8) + _POINT         # q
 
 
-def _sequence(offset: int, count: int, size: int) -> int:
-    """A sequence of `count` 8-aligned structs of `size` bytes after its length field: all
-    but the last are padded to the next 8-aligned one."""
-    if not count:
-        return offset
-    return _align(offset, 8) + _align(size, 8) * (count - 1) + size
+def _fragment(offset: int, count: int, columns: tuple[int, ...]) -> int:
+    """A fragment of `count` vertices: each column a sequence (4-byte length, then items)."""
+    o = offset
+    for size in columns:
+        o = _align(_align(o, 4) + 4, size) + size * count
+    return o
 
 
-def _after_entries(offset: int, entries: int) -> int:
-    """From the end of the map's length field to the end of the target."""
-    o = _sequence(offset, entries, _ENTRY) + 1   # has_target: bool
-    return _align(o, 8) + _POINT         # target: always on the wire, zero when undeclared
+def _after_map(offset: int) -> int:
+    """From the end of the map to the start of visits: the declared target."""
+    o = offset + 1                       # has_target: bool
+    return _align(o, 4) + 8              # target_a, target_b: int32 (always on the wire)
 
 
-def _after_map(offset: int, entries: int, *tail: int) -> int:
-    """From the end of the map's length field to the end of the message; `tail` counts the
-    _TAIL sequences' items."""
-    o = _after_entries(offset, entries)
-    for count, size in zip(tail, _TAIL, strict=True):
-        o = _sequence(_align(o, 4) + 4, count, size)   # each after its length field
+def _message_end(offset: int, entries: int, *tail: int) -> int:
+    """From the start of a RadioMessage to its end; `tail` counts visits, edges and finds."""
+    o = _after_map(_fragment(_to_map(offset), entries, _MAP))
+    for count in tail:
+        o = _fragment(o, count, _VALUE)
     return o
 
 
@@ -69,7 +67,7 @@ Counts = tuple[int, int, int, int]  # map entries, visits, edges, finds of one m
 def _batch_end(counts: Sequence[Counts]) -> int:
     o = 12                               # step, robot_id, messages: sequence length
     for c in counts:
-        o = _after_map(_to_map(o), *c)
+        o = _message_end(o, *c)
     return o
 
 
@@ -90,6 +88,22 @@ def batch_sizes(messages: Sequence[RadioMessage]) -> tuple[int, int]:
     return ENCAPSULATION + total, total - bare
 
 
+def _count_at(body: memoryview, offset: int) -> int:
+    """The length of the sequence whose length field is the next 4-aligned word."""
+    (n,) = struct.unpack_from("<I", body, _align(offset, 4))
+    return n
+
+
+def _read_fragment(body: memoryview, offset: int, columns: tuple[int, ...]) -> tuple[int, int]:
+    """(vertices, end) of the fragment at `offset`; its columns must agree on the count."""
+    n = _count_at(body, offset)
+    for size in columns:
+        if _count_at(body, offset) != n:
+            raise ValueError("a fragment's columns differ in length")
+        offset = _fragment(offset, n, (size,))
+    return n, offset
+
+
 def raw_map_bytes(data: bytes) -> int:
     """The bytes map fragments add to one serialized RadioBatch (see `batch_sizes`)."""
     if len(data) < ENCAPSULATION + 12 or data[1] != 1:
@@ -98,17 +112,17 @@ def raw_map_bytes(data: bytes) -> int:
     (count,) = struct.unpack_from("<I", body, 8)
     counts: list[Counts] = []
     o = 12
-    for _ in range(count):
-        o = _to_map(o)
-        (n,) = struct.unpack_from("<I", body, o - 4)
-        o = _after_entries(o, n)
-        tail = []
-        for size in _TAIL:
-            o = _align(o, 4)
-            (k,) = struct.unpack_from("<I", body, o)
-            o = _sequence(o + 4, k, size)
-            tail.append(k)
-        counts.append((n, *tail))
+    try:
+        for _ in range(count):
+            n, o = _read_fragment(body, _to_map(o), _MAP)
+            o = _after_map(o)
+            tail = []
+            for _ in range(3):
+                k, o = _read_fragment(body, o, _VALUE)
+                tail.append(k)
+            counts.append((n, *tail))
+    except struct.error as e:
+        raise ValueError(f"a RadioBatch cut short: {e}") from None
     if o != len(body):
         raise ValueError(f"a RadioBatch of {count} messages is {o} bytes, not {len(body)}")
     return o - _batch_end([(0, *c[1:]) for c in counts])

@@ -6,11 +6,13 @@ int64 ack             # seq of the last message the sender received from the rec
 uint8 stage           # sender's stage: 1 consensus, 2 search
 uint32 grid_origin    # stage 2: id of the robot that fixed the sender's grid; 0 in stage 1
 float64 theta         # sender's theta in the sender->receiver frame
-geometry_msgs/Point q # sender's q in the sender->receiver frame
-MapEntry[] map        # what the receiver may lack, not the whole map
-bool has_target       # the sender declares the vertex it is heading for (stage 2)
-geometry_msgs/Point target  # that vertex in the sender->receiver frame
-VertexValue[] visits  # patrol policies that share last visits: those the receiver may lack
-VertexValue[] edges   # policies that share edges: visited vertices' masks of neighbours
-                      # not reachable along a free edge (bit i: NEIGHBOUR_OFFSETS[i]) + 1
-geometry_msgs/Point[] finds  # target search: found targets the receiver may lack, link frame
+geometry_msgs/Point q # sender's q in the sender->receiver frame; the labels below are this grid's
+MapFragment map       # what the receiver may lack, not the whole map
+bool has_target       # the sender declares the vertex it is heading for (stage 2) ...
+int32 target_a        # ... at this label
+int32 target_b
+ValueFragment visits  # patrol policies that share last visits: those the receiver may lack
+ValueFragment edges   # policies that share edges: visited vertices' masks of neighbours
+                      # not reachable along a free edge + 1 (bit i: label offset
+                      # (1,0), (0,1), (-1,1), (-1,0), (0,-1), (1,-1))
+ValueFragment finds   # target search: found targets the receiver may lack (value 1)
