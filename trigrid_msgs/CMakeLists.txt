@@ -10,7 +10,7 @@ find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Grid.msg"
   "msg/Neighbour.msg"
-  "msg/SensedVertex.msg"
+  "msg/SensedVertices.msg"
   "msg/Observation.msg"
   "msg/MapFragment.msg"
   "msg/ValueFragment.msg"

@@ -21,9 +21,9 @@ def test_link_frames_carry_a_grid_between_private_frames_exactly():
         li = Link(fi.from_world(tuple(pi)), d, fi.angle_from_world(world_bearing_ij))
         lj = Link(fj.from_world(tuple(pj)), d, fj.angle_from_world(world_bearing_ij + math.pi))
         # i encodes, j decodes.
-        (x,), (y,) = li.encode_points(np.array([gi.qx]), np.array([gi.qy]))
+        x, y = li.encode_point(gi.qx, gi.qy)
         theta_link = li.encode_angle(gi.theta)
-        (qx,), (qy,) = lj.decode_points(np.array([x]), np.array([y]))
+        qx, qy = lj.decode_point(x, y)
         gj = Grid(lj.decode_angle(theta_link), float(qx), float(qy), 1.0)
         # The same physical grid, seen in the world frame.
         wi = Grid(fi.angle_to_world(gi.theta), *fi.to_world(gi.q), 1.0)

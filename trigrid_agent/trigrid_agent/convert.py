@@ -50,19 +50,25 @@ def observation_to_msg(o: Observation, radio: Sequence[tm.RadioMessage] = ()) ->
             tm.Neighbour(id=n.id, range=n.range, bearing=n.bearing, bearing_valid=n.bearing_valid)
             for n in o.neighbours
         ],
-        sensed=[_sensed_msg(s) for s in o.sensed],
+        sensed=_sensed_msg(o.sensed),
         finished=o.finished,
         targets=[point(x, y) for x, y in o.targets],
         radio=list(radio),
     )
 
 
-@functools.lru_cache(maxsize=1 << 14)  # about 6 MiB at most
-def _sensed_msg(s: SensedVertex) -> tm.SensedVertex:
-    """One message object per sensed value: the world senses from a cache, so the same
-    values come back step after step, and a message in an outgoing one is only read (when
-    it is serialised), never changed."""
-    return tm.SensedVertex(position=point(s.x, s.y), free=s.free, reachable=s.reachable)
+def _sensed_msg(sensed: Sequence[SensedVertex]) -> tm.SensedVertices:
+    return tm.SensedVertices(position=[_sensed_point(s) for s in sensed],
+                             free=[s.free for s in sensed],
+                             reachable=[s.reachable for s in sensed])
+
+
+@functools.lru_cache(maxsize=1 << 14)  # about 3 MiB at most
+def _sensed_point(s: SensedVertex) -> PointMsg:
+    """One Point per sensed value: the world senses from a cache, so the same values come
+    back step after step, and a message in an outgoing one is only read (when it is
+    serialised), never changed."""
+    return point(s.x, s.y)
 
 
 def observation_from_msg(m: tm.Observation) -> Observation:
@@ -75,9 +81,8 @@ def observation_from_msg(m: tm.Observation) -> Observation:
         neighbours=tuple(
             Neighbour(n.id, n.range, n.bearing, n.bearing_valid) for n in m.neighbours
         ),
-        sensed=tuple(
-            SensedVertex(s.position.x, s.position.y, s.free, s.reachable) for s in m.sensed
-        ),
+        sensed=tuple(SensedVertex(p.x, p.y, free, reachable) for p, free, reachable in zip(
+            m.sensed.position, m.sensed.free, m.sensed.reachable, strict=True)),
         finished=m.finished,
         targets=tuple((t.x, t.y) for t in m.targets),
     )

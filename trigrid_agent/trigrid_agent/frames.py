@@ -10,22 +10,9 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 from .grid import Point
-
-Floats = Sequence[float]
-
-
-def _rotate(xs: Floats, ys: Floats, angle: float, dx: float = 0.0,
-            dy: float = 0.0) -> tuple[list[float], list[float]]:
-    """R(angle) (x, y) + (dx, dy) for each point. Plain floats, not numpy: fragments hold a
-    few points, where numpy's per-call cost is most of the work; the operations (and so
-    the rounding) are the ones numpy did, in the same order."""
-    c, s = math.cos(angle), math.sin(angle)
-    return ([c * x - s * y + dx for x, y in zip(xs, ys, strict=True)],
-            [s * x + c * y + dy for x, y in zip(xs, ys, strict=True)])
 
 
 @dataclass(frozen=True)
@@ -73,25 +60,26 @@ class Link:
         return (self.own[0] + self.range * math.cos(self.bearing),
                 self.own[1] + self.range * math.sin(self.bearing))
 
-    # Sender side: own frame -> F_(self, other); origin at the other robot.
-    def encode_points(self, xs: Floats, ys: Floats) -> tuple[list[float], list[float]]:
-        px, py = self._other
-        return _rotate([x - px for x in xs], [y - py for y in ys], -self.bearing)
+    @functools.cached_property
+    def _turns(self) -> tuple[float, float, float, float]:
+        """cos and sin of the sender's turn (-bearing) and the receiver's (bearing + pi)."""
+        out, back = -self.bearing, self.bearing + math.pi
+        return math.cos(out), math.sin(out), math.cos(back), math.sin(back)
 
+    # Sender side: own frame -> F_(self, other); origin at the other robot.
     def encode_point(self, x: float, y: float) -> Point:
-        (ex,), (ey,) = self.encode_points((x,), (y,))
-        return ex, ey
+        px, py = self._other
+        c, s, _, _ = self._turns
+        dx, dy = x - px, y - py
+        return (c * dx - s * dy, s * dx + c * dy)
 
     def encode_angle(self, a: float) -> float:
         return a - self.bearing
 
     # Receiver side: F_(other, self) -> own frame; the x axis points from the other robot to us.
-    def decode_points(self, xs: Floats, ys: Floats) -> tuple[list[float], list[float]]:
-        return _rotate(xs, ys, self.bearing + math.pi, self.own[0], self.own[1])
-
     def decode_point(self, x: float, y: float) -> Point:
-        (dx,), (dy,) = self.decode_points((x,), (y,))
-        return dx, dy
+        _, _, c, s = self._turns
+        return (c * x - s * y + self.own[0], s * x + c * y + self.own[1])
 
     def decode_angle(self, a: float) -> float:
         return a + self.bearing + math.pi
