@@ -42,7 +42,7 @@ from .parameters import param
 from .robot_map import PeerLedger, Raises, RobotMap
 
 ON_VERTEX = 1e-3  # a robot within this many sides of a vertex stands on it
-SNAP = 0.25       # a received map vertex further than this (sides) from ours is discarded
+SNAP = 0.25       # a sensed point within this many sides of one of our vertices is that vertex
 MODES = ("search", "patrol")
 
 

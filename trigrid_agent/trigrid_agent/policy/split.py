@@ -17,8 +17,8 @@ fixed at the first stage-2 step and points away from the grid's q, the team's ce
 consensus: robots fan out from where they started, which is what keeps teams with a short
 radio from sweeping one another's ground unknowingly.
 
-The radio carries each robot's target (`RadioMessage.target`, in the link frame like map
-entries): one point per message. Completion is certain: the division changes as robots
+The radio carries each robot's target (`RadioMessage.target`, a label of the message's grid
+like map entries): one vertex per message. Completion is certain: the division changes as robots
 move, so after `PATIENCE` steps without a change of its map a robot commits to the plan to
 its nearest unvisited vertex, which it keeps until the map changes — and the map only
 changes finitely often.
