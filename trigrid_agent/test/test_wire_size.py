@@ -57,3 +57,15 @@ def test_raw_map_bytes_refuses_what_is_not_a_batch():
     data = wire(3, 1, [random_message(np.random.default_rng(0), 3, True)])
     with pytest.raises(ValueError):
         wire_size.raw_map_bytes(data + b"\x00" * 8)
+
+
+def test_a_fragment_whose_columns_disagree_is_refused():
+    """Labels and states are parallel arrays: a batch where they differ in length is not a
+    fragment, for the byte count and for the conversion alike."""
+    msg = convert.batch_to_msg(3, 1, [random_message(np.random.default_rng(1), 2, False)])
+    msg.messages[0].map.b = [7]
+    data = serialize_message(msg)
+    with pytest.raises(ValueError, match="columns differ"):
+        wire_size.raw_map_bytes(data)
+    with pytest.raises(ValueError):
+        convert.batch_from_msg(msg)

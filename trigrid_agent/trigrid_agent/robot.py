@@ -356,9 +356,8 @@ class Robot:
     def _mapped(self, relabel: LabelMap, labels: tuple[Label, ...]) -> list[Label]:
         """The sender's labels as ours, as the objects this robot already holds for them."""
         known = self._labels
-        if relabel.identity:
-            return [known.setdefault(lb, lb) for lb in labels]
-        return [known.setdefault(lb, lb) for lb in map(relabel, labels)]
+        ours = labels if relabel.identity else map(relabel, labels)
+        return [known.setdefault(lb, lb) for lb in ours]
 
     def _shared(self, labels: list[Label | None]) -> list[Label | None]:
         """The same labels, as the objects this robot already holds for them."""

@@ -97,8 +97,8 @@ def _count_at(body: memoryview, offset: int) -> int:
 def _read_fragment(body: memoryview, offset: int, columns: tuple[int, ...]) -> tuple[int, int]:
     """(vertices, end) of the fragment at `offset`; its columns must agree on the count."""
     n = _count_at(body, offset)
-    for size in columns:
-        if _count_at(body, offset) != n:
+    for i, size in enumerate(columns):
+        if i and _count_at(body, offset) != n:
             raise ValueError("a fragment's columns differ in length")
         offset = _fragment(offset, n, (size,))
     return n, offset

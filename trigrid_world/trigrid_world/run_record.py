@@ -172,7 +172,7 @@ class DirectRecorder:
                 observations[i], [convert.radio_to_msg(r) for r in inboxes[i]]))
         for i in sorted(replies):
             r = replies[i]
-            self._write(topics.outbox(i), convert.batch_to_msg(r.move.step, i, list(r.outbox)))
+            self._write(topics.outbox(i), convert.batch_to_msg(r.status.step, i, list(r.outbox)))
             self._write(topics.state(i), convert.status_to_msg(r.status))
         for name, msg in step_messages(world, self._scene):
             self._write(name, msg)
