@@ -15,11 +15,15 @@ starts for every policy: stage 1 does not depend on the policy) and writes, in -
     policies.png   per map, median lb_ratio against n, one line per policy
     maps/          the random maps' YAML, so the figures can be reproduced without this script
 
-Beside the policies, every table has an `omniscient` column: not a policy but a yardstick,
+Beside the policies, every table has two yardsticks that are not policies. `omniscient`:
 the steps of a plan that knows T^ and every robot's vertex at the first stage-2 step and has
 no radio limit (trigrid_tools/omniscient.py: one closed walk cut into n pieces). The lower
 bound is out of reach even for it; how far above it that plan lands says how much of a
-policy's lb_ratio any team would pay, and how much is the policy's own.
+policy's lb_ratio any team would pay. `central`: a planner that knows nothing in advance but
+everything any robot has sensed, at once, and moves every robot to its own frontier vertex
+(trigrid_tools/central.py, greedy). What lies between it and a policy is the price of
+knowing only what neighbours within rc said; what lies between it and `omniscient`, the
+price of finding the map by walking it.
 
 An incomplete run (max_steps reached) counts as infinitely long in the medians, so a policy
 that fails often cannot look good; cells whose median is incomplete show as "inc.".
@@ -52,6 +56,8 @@ COLUMNS = ["map", "policy", "robots", "seed", "vertices", "consensus_steps", "se
            "wall_time_s"]
 SKIPPED = "skipped: "  # end_reason of a team that cannot be placed on the map
 OMNISCIENT = "omniscient"  # the reference column: a plan that knows T^ (trigrid_tools.omniscient)
+CENTRAL = "central"  # and one that knows what any robot sensed, at once (trigrid_tools.central)
+YARDSTICKS = (CENTRAL, OMNISCIENT)
 
 
 # ------------------------------------------------------------------- maps
@@ -114,8 +120,8 @@ def one(task: tuple[str, str, str, int, int, int]) -> dict:
     row: dict = {"map": name, "policy": policy, "robots": n, "seed": seed}
     t0 = time.monotonic()
     try:
-        if policy == OMNISCIENT:
-            s = omniscient(RunParams(map=spec, robots=n, seed=seed, max_steps=max_steps))
+        if policy in YARDSTICKS:
+            s = yardstick(RunParams(map=spec, robots=n, seed=seed, max_steps=max_steps), policy)
         else:
             s = engine.run(RunParams(map=spec, robots=n, seed=seed, policy=policy,
                                      max_steps=max_steps)).summary()
@@ -125,9 +131,11 @@ def one(task: tuple[str, str, str, int, int, int]) -> dict:
         "wall_time_s": round(time.monotonic() - t0, 3)}
 
 
-def omniscient(params: RunParams) -> dict:
-    """The reference row: stage 1 as in every run (it does not depend on the policy), then
-    `omniscient.cover_steps` from the robots' vertices of T^ instead of a search."""
+def yardstick(params: RunParams, which: str) -> dict:
+    """A reference row: stage 1 as in every run (it does not depend on the policy), then,
+    from the robots' vertices of T^, `omniscient.cover_steps` (a plan that knows T^) or
+    `central.search_steps` (a central planner that knows what any robot sensed)."""
+    from trigrid_tools import central
     from trigrid_tools.omniscient import cover_steps, edge_masks
     from trigrid_world import engine
     from trigrid_world.world import lb_ratio
@@ -137,8 +145,15 @@ def omniscient(params: RunParams) -> dict:
         engine.step(world, robots)
     if not world.vertices:
         return {"complete": False, "end_reason": world.end_reason}
-    steps = cover_steps(edge_masks(world.wmap, world.reference, world.vertices),
-                        world.search_starts)
+    masks = edge_masks(world.wmap, world.reference, world.vertices)
+    if which == OMNISCIENT:
+        steps = cover_steps(masks, world.search_starts)
+    else:
+        reach = max(world.wmap.sensing_range, world.wmap.side)
+        sensed = central.sensed_sets(world.reference, world.vertices, reach)
+        steps = central.search_steps(masks, world.search_starts, sensed, params.max_steps)
+    if steps is None:
+        return {"vertices": len(world.vertices), "complete": False, "end_reason": "max_steps"}
     return {"vertices": len(world.vertices), "consensus_steps": world.consensus_steps,
             "search_steps": steps, "complete": True, "lower_bound": world.lower_bound,
             "lb_ratio": lb_ratio(steps, world.lower_bound), "end_reason": "reference"}
@@ -220,8 +235,11 @@ def markdown(table: list[dict], policies: list[str], seeds: int) -> str:
         head += [f"{p} steps", f"{p} lb_ratio"] + ([f"{p} ÷ paper"] if p != "paper" else [])
     lines = [f"Median stage-2 steps, median lb_ratio (search_steps / lower bound) and the ratio "
              f"of median steps to paper's; {seeds} seeds per cell, the same for every policy. "
-             f"`{OMNISCIENT}` is no policy: a plan that knows T^ and where every robot stands "
-             "(one closed walk cut into n pieces), the yardstick for what any team needs.",
+             f"`{OMNISCIENT}` and `{CENTRAL}` are no policies but yardsticks: `{OMNISCIENT}` "
+             "is a plan that knows T^ and where every robot stands (one closed walk cut into "
+             f"n pieces), what any team needs; `{CENTRAL}` knows only what the team has "
+             "sensed so far, but all of it at once, and sends every robot to its own frontier "
+             "vertex (greedy), what a team that finds the map as it walks needs.",
              "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     keys = sorted({(c["map"], c["robots"]) for c in table},
                   key=lambda k: (list(dict.fromkeys(c["map"] for c in table)).index(k[0]), k[1]))
@@ -270,6 +288,9 @@ def picture(table: list[dict], maps: list[str], policies: list[str], path: Path)
                   for c in mine]
             style = (dict(color="black", ls=":", marker="s", label="omniscient (knows T^)")
                      if p == OMNISCIENT else
+                     dict(color="dimgray", ls="-.", marker="^",
+                          label="central (knows what any robot sensed)")
+                     if p == CENTRAL else
                      dict(color=plt.get_cmap("tab10")(j % 10), marker="o", label=p))
             ax.plot([c["robots"] for c in mine], ys, ms=3, **style)
         ax.axhline(1.0, color="black", lw=0.8, ls="--")
@@ -340,9 +361,9 @@ def main(argv: list[str] | None = None) -> int:
     meta_path.write_text(json.dumps(meta, indent=2) + "\n")
     # paper's cells are the yardstick: run them even when not asked to compare against
     run_policies = policies if "paper" in policies else ["paper", *policies]
-    policies = [*policies, OMNISCIENT]
+    policies = [*policies, *YARDSTICKS]
     tasks = [(name, spec, p, n, s, args.max_steps) for n in robots for name, spec in specs.items()
-             for p in [*run_policies, OMNISCIENT] for s in range(args.seeds)]
+             for p in [*run_policies, *YARDSTICKS] for s in range(args.seeds)]
     t0 = time.monotonic()
     rows, ran = run_all(tasks, out / "runs.csv", args.jobs, args.quiet)
     table = cells(rows, list(specs), robots, policies)

@@ -12,6 +12,7 @@ from dataclasses import replace
 import pytest
 
 from conftest import ROOT, bench_module
+from trigrid_tools import central
 from trigrid_tools.omniscient import cover_steps, edge_masks
 from trigrid_world import engine
 from trigrid_world.mapfile import parse
@@ -40,21 +41,27 @@ def test_a_small_bench_writes_its_tables_and_resumes(bench, tmp_path):
             "corridors,random-1", "--policies", "nearest", "--jobs", "2", "--quiet"]
     out = run_bench(argv)
     raw = read(tmp_path / "runs.csv")
-    # paper is the yardstick: run even though only nearest was asked for; omniscient always
+    # paper is the yardstick: run even though only nearest was asked for; central and
+    # omniscient always
     assert sorted((r["map"], r["policy"], r["seed"]) for r in raw) == sorted(
-        (m, p, s) for m in ("corridors", "random-1") for p in ("paper", "nearest", "omniscient")
-        for s in ("0", "1"))
+        (m, p, s) for m in ("corridors", "random-1")
+        for p in ("paper", "nearest", "central", "omniscient") for s in ("0", "1"))
     text = (tmp_path / "maps" / "random-1.yaml").read_text()
     assert text == bench.random_map_yaml("random-1") and parse(text, "random-1")
     for r in raw:
         spec = "corridors" if r["map"] == "corridors" else str(tmp_path / "maps" / "random-1.yaml")
         params = RunParams(map=spec, robots=3, seed=int(r["seed"]), policy="paper")
-        if r["policy"] == "omniscient":
+        if r["policy"] in ("central", "omniscient"):
             world, robots = engine.build(params)
             while not world.vertices:
                 engine.step(world, robots)
-            plan = cover_steps(edge_masks(world.wmap, world.reference, world.vertices),
-                               world.search_starts)
+            masks = edge_masks(world.wmap, world.reference, world.vertices)
+            if r["policy"] == "omniscient":
+                plan = cover_steps(masks, world.search_starts)
+            else:
+                reach = max(world.wmap.sensing_range, world.wmap.side)
+                plan = central.search_steps(masks, world.search_starts, central.sensed_sets(
+                    world.reference, world.vertices, reach))
             assert int(r["search_steps"]) == plan and r["end_reason"] == "reference"
             assert int(r["lower_bound"]) == world.lower_bound <= plan
             continue
@@ -62,8 +69,8 @@ def test_a_small_bench_writes_its_tables_and_resumes(bench, tmp_path):
         assert int(r["search_steps"]) == s["search_steps"] and float(r["lb_ratio"]) == s["lb_ratio"]
     table = read(tmp_path / "policies.csv")
     assert [(c["map"], c["policy"]) for c in table] == [
-        (m, p) for m in ("corridors", "random-1") for p in ("nearest", "omniscient")]
-    for c in table[::2]:
+        (m, p) for m in ("corridors", "random-1") for p in ("nearest", "central", "omniscient")]
+    for c in table[::3]:
         mine = [r for r in raw if r["map"] == c["map"]]
         steps = {p: sorted(int(r["search_steps"]) for r in mine if r["policy"] == p)
                  for p in ("paper", "nearest")}
@@ -74,10 +81,11 @@ def test_a_small_bench_writes_its_tables_and_resumes(bench, tmp_path):
     assert "| corridors | 3 |" in md and "nearest ÷ paper" in md
     assert (tmp_path / "policies.png").stat().st_size > 10_000
     assert "omniscient lb_ratio" in md and "| omniscient |" in md
-    assert "12 runs, 12 of them now" in out and md in out
+    assert "central lb_ratio" in md and "| central |" in md
+    assert "16 runs, 16 of them now" in out and md in out
     again = run_bench(argv)
     assert read(tmp_path / "runs.csv") == raw
-    assert "12 runs, 0 of them now" in again
+    assert "16 runs, 0 of them now" in again
 
 
 def test_incomplete_runs_count_as_infinitely_long(bench):
