@@ -140,9 +140,7 @@ def yardstick(params: RunParams, which: str) -> dict:
     from trigrid_world import engine
     from trigrid_world.world import lb_ratio
 
-    world, robots = engine.build(params)
-    while not world.vertices and not world.done:
-        engine.step(world, robots)
+    world, _ = engine.through_stage1(params)
     if not world.vertices:
         return {"complete": False, "end_reason": world.end_reason}
     masks = edge_masks(world.wmap, world.reference, world.vertices)

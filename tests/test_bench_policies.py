@@ -52,9 +52,7 @@ def test_a_small_bench_writes_its_tables_and_resumes(bench, tmp_path):
         spec = "corridors" if r["map"] == "corridors" else str(tmp_path / "maps" / "random-1.yaml")
         params = RunParams(map=spec, robots=3, seed=int(r["seed"]), policy="paper")
         if r["policy"] in ("central", "omniscient"):
-            world, robots = engine.build(params)
-            while not world.vertices:
-                engine.step(world, robots)
+            world, _ = engine.through_stage1(params)
             masks = edge_masks(world.wmap, world.reference, world.vertices)
             if r["policy"] == "omniscient":
                 plan = cover_steps(masks, world.search_starts)

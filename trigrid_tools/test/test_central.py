@@ -47,9 +47,7 @@ def test_what_no_robot_sensed_is_not_planned_for():
 
 def test_on_a_map_it_is_never_below_the_lower_bound_and_the_same_every_time():
     for robots, seed in ((1, 0), (4, 1), (12, 2)):
-        world, team = engine.build(RunParams(map="corridors", robots=robots, seed=seed))
-        while not world.vertices:
-            engine.step(world, team)
+        world, _ = engine.through_stage1(RunParams(map="corridors", robots=robots, seed=seed))
         masks = edge_masks(world.wmap, world.reference, world.vertices)
         reach = max(world.wmap.sensing_range, world.wmap.side)
         sensed = sensed_sets(world.reference, world.vertices, reach)

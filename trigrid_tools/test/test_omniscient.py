@@ -32,9 +32,7 @@ def test_each_part_is_planned_with_its_own_robots():
 
 def test_on_a_map_the_plan_is_never_below_the_lower_bound():
     for robots, seed in ((1, 0), (4, 1), (12, 2)):
-        world, team = engine.build(RunParams(map="corridors", robots=robots, seed=seed))
-        while not world.vertices:
-            engine.step(world, team)
+        world, _ = engine.through_stage1(RunParams(map="corridors", robots=robots, seed=seed))
         masks = edge_masks(world.wmap, world.reference, world.vertices)
         for (a, b), m in masks.items():   # an edge is free from both of its ends
             for i, (da, db) in enumerate(NEIGHBOUR_OFFSETS):

@@ -36,6 +36,15 @@ def build(params: RunParams) -> tuple[World, dict[int, Robot]]:
     return world, robots
 
 
+def through_stage1(params: RunParams) -> tuple[World, dict[int, Robot]]:
+    """Built and stepped until T^, its lower bound and the robots' stage-2 starts are known
+    (or the run ended first): where the yardsticks of bench/policies.py take over."""
+    world, robots = build(params)
+    while not world.vertices and not world.done:
+        step(world, robots)
+    return world, robots
+
+
 def step(world: World, robots: dict[int, Robot]) -> Exchange:
     live = sorted(world.live)
     obs = {i: world.observation(i) for i in live}
