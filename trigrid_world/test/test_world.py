@@ -116,6 +116,34 @@ def test_sensing_from_the_cache_equals_sensing_afresh():
     assert w.sense(1) == w._sense_fresh(1, w._world_grid(1), w.positions[1]) != first
 
 
+def test_a_move_is_allowed_as_sensing_found_its_segment():
+    """The world reads a move's segment check from what the robot sensed from where it
+    stands; a target it did not sense is checked afresh. Both agree with segment_in_w."""
+    from trigrid_world.world import segment_in_w
+
+    w = World(parse(BOX), WorldConfig(robots=3, seed=2))
+    rng = np.random.default_rng(4)
+    seen, behind = set(), 0
+    for _ in range(40):
+        p = (float(rng.uniform(2.5, 7.5)), float(rng.uniform(2.5, 7.5)))
+        w.positions[1] = p
+        w.grids[1] = Grid(float(rng.uniform(0, math.pi)), *w.frames[1].from_world(p), 1.0)
+        for v in w.sense(1):
+            t = w.frames[1].to_world((v.x, v.y))
+            want = segment_in_w(w.wmap.free, p, t)
+            assert w._move_in_w(1, p, t) == want == v.reachable
+            seen.add(want)
+            if v.free and not v.reachable:           # behind a corner from p, not from next
+                q = (t[0] + 1e-7, t[1])              # to it: what p sensed says nothing here
+                assert w._move_in_w(1, q, t) == segment_in_w(w.wmap.free, q, t)
+                behind += 1
+        far = (p[0] + 2.5, p[1] - 0.5)              # not a sensed vertex: checked afresh
+        assert w._move_in_w(1, p, far) == segment_in_w(w.wmap.free, p, far)
+        moved = (p[0] + 0.1, p[1])                  # sensed from elsewhere: checked afresh
+        assert w._move_in_w(1, moved, far) == segment_in_w(w.wmap.free, moved, far)
+    assert seen == {True, False} and behind > 0
+
+
 def test_robots_on_the_common_grid_share_what_they_sense_from_a_vertex():
     """After stage 1, what one robot sensed from a vertex serves every robot that stands
     there later (shapely's work once a vertex, not once a robot): the same vertices and

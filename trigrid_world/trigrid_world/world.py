@@ -280,6 +280,9 @@ class World:
         self._turns: dict[int, tuple[tuple[float, float, float], int | None]] = {}
         self._offsets: dict[tuple[float, float, float], list[Label]] = {}  # per basis, reach
         self._segment_ok: dict[tuple[XY, XY], bool] = {}
+        # what each robot sensed this step, in the world frame: its move is to one of them,
+        # and sensing already checked that segment against W
+        self._sensed_now: dict[int, tuple[XY, tuple[tuple[float, float, bool, bool], ...]]] = {}
         self.done = False
         self.end_reason = ""
 
@@ -349,8 +352,9 @@ class World:
                 if len(self._sensed_shared) >= SHARED_CACHE:
                     self._sensed_shared.clear()
                 world = self._sensed_shared[shared] = self._sense_world(g, p)
-            seen[key] = tuple(self._in_frame(i, world))
-        return list(seen[key])
+            seen[key] = (tuple(self._in_frame(i, world)), world)
+        local, self._sensed_now[i] = seen[key][0], (p, seen[key][1])
+        return list(local)
 
     def _sense_fresh(self, i: int, g: Grid, p: XY) -> list[SensedVertex]:
         """Sensing with no cache, shared or own: what the tests hold the caches to."""
@@ -481,7 +485,7 @@ class World:
         d = math.hypot(t[0] - p[0], t[1] - p[1])
         ok = (
             1e-12 < d <= max(self.wmap.sensing_range, self.wmap.side) + SLACK * self.wmap.side
-            and self._segment_in_w(p, t)
+            and self._move_in_w(i, p, t)
         )
         if ok:
             self.positions[i] = t
@@ -490,6 +494,17 @@ class World:
         self.trajectory[i].append(self.positions[i])
         if status.stage == SEARCH:
             self._pending_visits.append((i, self.positions[i], self.k + 1))
+
+    def _move_in_w(self, i: int, p: XY, t: XY) -> bool:
+        """segment_in_w(p, t) for robot i's move: read from what it sensed from p when t is
+        one of those vertices (up to the rounding of its frame), checked otherwise."""
+        now = self._sensed_now.get(i)
+        if now is not None and now[0] == p:
+            tol = 1e-9 * self.wmap.side
+            for x, y, _, reachable in now[1]:
+                if abs(x - t[0]) <= tol and abs(y - t[1]) <= tol:
+                    return reachable
+        return self._segment_in_w(p, t)
 
     def _segment_in_w(self, p: XY, t: XY) -> bool:
         key = (p, t)
