@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Sequence
+from functools import lru_cache
 
 from .messages import RadioMessage
 
@@ -54,7 +55,16 @@ def _after_map(offset: int) -> int:
 
 
 def _message_end(offset: int, entries: int, *tail: int) -> int:
-    """From the start of a RadioMessage to its end; `tail` counts visits, edges and finds."""
+    """From the start of a RadioMessage to its end; `tail` counts visits, edges and finds.
+
+    Every field aligns to at most 8 bytes, so a message's length depends on its offset only
+    modulo 8: one computation per phase and counts, however many messages share them."""
+    phase = offset % 8
+    return offset - phase + _span_end(phase, entries, *tail)
+
+
+@lru_cache(maxsize=4096)
+def _span_end(offset: int, entries: int, *tail: int) -> int:
     o = _after_map(_fragment(_to_map(offset), entries, _MAP))
     for count in tail:
         o = _fragment(o, count, _VALUE)
