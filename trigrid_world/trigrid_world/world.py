@@ -280,6 +280,7 @@ class World:
         self._turns: dict[int, tuple[tuple[float, float, float], int | None]] = {}
         self._offsets: dict[tuple[float, float, float], list[Label]] = {}  # per basis, reach
         self._segment_ok: dict[tuple[XY, XY], bool] = {}
+        self._world_grids: dict[int, tuple[Grid, Grid]] = {}  # robot's grid -> in the world
         # what each robot sensed this step, in the world frame: its move is to one of them,
         # and sensing already checked that segment against W
         self._sensed_now: dict[int, tuple[XY, tuple[tuple[float, float, bool, bool], ...]]] = {}
@@ -288,12 +289,19 @@ class World:
 
     # ---------------------------------------------------------- what robots get
     def _world_grid(self, i: int) -> Grid | None:
+        """Robot i's grid in the world frame; the same object while its grid is (a grid
+        changes only in stage 1 and when a robot adopts another)."""
         g = self.grids.get(i)
         if g is None:
             return None
+        last = self._world_grids.get(i)
+        if last is not None and last[0] is g:
+            return last[1]
         f = self.frames[i]
         qx, qy = f.to_world(g.q)
-        return Grid(f.angle_to_world(g.theta), qx, qy, g.side)
+        world = Grid(f.angle_to_world(g.theta), qx, qy, g.side)
+        self._world_grids[i] = (g, world)
+        return world
 
     def neighbours_of(self, i: int) -> list[Neighbour]:
         if self._radio_graph is None:
@@ -476,7 +484,9 @@ class World:
         move, status = reply.move, reply.status
         if move.robot_id != i or move.step != self.k:
             raise RuntimeError(f"robot {i} replied for robot {move.robot_id} step {move.step}")
-        self.grids[i] = Grid(move.theta, move.qx, move.qy, self.wmap.side)
+        g = self.grids.get(i)
+        if g is None or (g.theta, g.qx, g.qy) != (move.theta, move.qx, move.qy):
+            self.grids[i] = Grid(move.theta, move.qx, move.qy, self.wmap.side)
         self.stages[i] = status.stage
         self.stopped[i] = status.stopped
         self.targets_known[i] = status.targets_known
