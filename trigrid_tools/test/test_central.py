@@ -1,3 +1,4 @@
+import pytest
 from test_omniscient import line
 
 from trigrid_agent.grid import NEIGHBOUR_OFFSETS, neighbours
@@ -43,6 +44,8 @@ def test_a_robot_with_nothing_of_its_own_follows_to_where_the_work_will_be():
 def test_what_no_robot_sensed_is_not_planned_for():
     blind = line(0, 4)
     assert search_steps(blind, [(0, 0)], lambda v: {v}, limit=50) is None
+    with pytest.raises(ValueError, match="vertex of T"):
+        search_steps(blind, [(7, 0)], six(blind))
 
 
 def test_on_a_map_it_is_never_below_the_lower_bound_and_the_same_every_time():

@@ -46,9 +46,11 @@ def search_steps(masks: dict[Label, int], starts: list[Label],
     vertex is always reachable over known vertices (each vertex of T^ is joined to a visited
     one along free edges, and a visited vertex's neighbours are sensed), so every step
     brings at least one robot nearer to a new vertex and the loop ends."""
+    if any(s not in masks for s in starts):
+        raise ValueError("every start must be a vertex of T^")
     steps = free_steps(masks)
     pos = list(starts)
-    visited = set(pos) & set(masks)
+    visited = set(pos)
     known: set[Label] = set()
     for v in pos:
         known |= sensed(v)
