@@ -1,7 +1,9 @@
+import math
+
 import pytest
 from test_omniscient import line
 
-from trigrid_agent.grid import NEIGHBOUR_OFFSETS, neighbours
+from trigrid_agent.grid import NEIGHBOUR_OFFSETS, Grid, neighbours
 from trigrid_tools.central import search_steps, sensed_sets
 from trigrid_tools.omniscient import edge_masks
 from trigrid_world import engine
@@ -60,3 +62,13 @@ def test_on_a_map_it_is_never_below_the_lower_bound_and_the_same_every_time():
         steps = search_steps(masks, world.search_starts, sensed)
         assert steps == search_steps(masks, world.search_starts, sensed)
         assert world.lower_bound <= steps < 2 * len(masks)
+
+
+def test_sensing_holds_every_vertex_within_reach_however_long_the_reach():
+    ref = Grid(0.4, 0.3, -0.2, 1.0)
+    box = {(a, b) for a in range(-30, 31) for b in range(-30, 31)}
+    for reach in (1.0, 2.5, 10.0, 17.3, 25.0):
+        sensed = sensed_sets(ref, box, reach)
+        p = ref.vertex((0, 0))
+        want = {w for w in box if math.dist(ref.vertex(w), p) <= reach + 1e-9}
+        assert sensed((0, 0)) == want

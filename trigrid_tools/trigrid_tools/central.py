@@ -6,9 +6,9 @@ sensing (the vertices of T^ within rs of any vertex visited), with no radio limi
 latency, and it moves every robot. Each step it sends the robots to distinct frontier
 vertices (known, not yet visited) greedily, nearest robot-vertex pair first, along shortest
 paths over known vertices, and every robot takes one step. It is greedy, so it bounds from
-above what a central online planner needs; how far a policy lands from it says how much of
-the policy's lb_ratio comes from robots knowing only what their neighbours within rc told
-them, and how much any team that must find the map as it walks would pay. Not a policy.
+above what a central online planner needs. What lies between it and a policy is the cost of
+deciding alone with only what neighbours within rc said; what lies between it and
+`omniscient` is what any team that must find the map as it walks would pay. Not a policy.
 """
 
 from __future__ import annotations
@@ -26,7 +26,8 @@ def sensed_sets(ref: Grid, vertices: set[Label], reach: float) -> Callable[[Labe
     """The vertices of T^ a robot on v senses: those within `reach` of it (the world's
     sensing range), as the world senses them."""
     pts = {v: ref.vertex(v) for v in vertices}
-    r = math.ceil(reach / ref.side) + 1   # a label box that holds the disc on any lattice
+    # a label box that holds the disc: a label coordinate moves at most 2/sqrt(3) per side
+    r = math.ceil(2 * reach / (math.sqrt(3) * ref.side)) + 1
     tol = reach + 1e-9 * ref.side
 
     def sensed(v: Label) -> set[Label]:
