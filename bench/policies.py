@@ -147,8 +147,7 @@ def yardstick(params: RunParams, which: str) -> dict:
     if which == OMNISCIENT:
         steps = cover_steps(masks, world.search_starts)
     else:
-        reach = max(world.wmap.sensing_range, world.wmap.side)
-        sensed = central.sensed_sets(world.reference, world.vertices, reach)
+        sensed = central.sensed_sets(world.reference, world.vertices, world.sensing_reach)
         steps = central.search_steps(masks, world.search_starts, sensed, params.max_steps)
     if steps is None:
         return {"vertices": len(world.vertices), "complete": False, "end_reason": "max_steps"}

@@ -57,9 +57,8 @@ def test_a_small_bench_writes_its_tables_and_resumes(bench, tmp_path):
             if r["policy"] == "omniscient":
                 plan = cover_steps(masks, world.search_starts)
             else:
-                reach = max(world.wmap.sensing_range, world.wmap.side)
                 plan = central.search_steps(masks, world.search_starts, central.sensed_sets(
-                    world.reference, world.vertices, reach))
+                    world.reference, world.vertices, world.sensing_reach))
             assert int(r["search_steps"]) == plan and r["end_reason"] == "reference"
             assert int(r["lower_bound"]) == world.lower_bound <= plan
             continue

@@ -54,8 +54,7 @@ def test_on_a_map_it_is_never_below_the_lower_bound_and_the_same_every_time():
     for robots, seed in ((1, 0), (4, 1), (12, 2)):
         world, _ = engine.through_stage1(RunParams(map="corridors", robots=robots, seed=seed))
         masks = edge_masks(world.wmap, world.reference, world.vertices)
-        reach = max(world.wmap.sensing_range, world.wmap.side)
-        sensed = sensed_sets(world.reference, world.vertices, reach)
+        sensed = sensed_sets(world.reference, world.vertices, world.sensing_reach)
         v = next(iter(world.vertices))
         assert v in sensed(v) and all(w in sensed(v) for w in neighbours(v)
                                       if w in world.vertices)

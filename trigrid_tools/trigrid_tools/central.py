@@ -23,8 +23,8 @@ Steps = Callable[[Label], list[Label]]
 
 
 def sensed_sets(ref: Grid, vertices: set[Label], reach: float) -> Callable[[Label], set[Label]]:
-    """The vertices of T^ a robot on v senses: those within `reach` of it (the world's
-    sensing range), as the world senses them."""
+    """The vertices of T^ a robot on v senses: those within `reach` of it
+    (`World.sensing_reach`), as the world senses them."""
     pts = {v: ref.vertex(v) for v in vertices}
     # a label box that holds the disc: a label coordinate moves at most 2/sqrt(3) per side
     r = math.ceil(2 * reach / (math.sqrt(3) * ref.side)) + 1

@@ -288,6 +288,12 @@ class World:
         self.end_reason = ""
 
     # ---------------------------------------------------------- what robots get
+    @property
+    def sensing_reach(self) -> float:
+        """How far a robot senses, and so how far it may move: rs, but always its six
+        neighbours (a side), with SLACK sides for rounding."""
+        return max(self.wmap.sensing_range, self.wmap.side) + SLACK * self.wmap.side
+
     def _world_grid(self, i: int) -> Grid | None:
         """Robot i's grid in the world frame; the same object while its grid is (a grid
         changes only in stage 1 and when a robot adopts another)."""
@@ -361,7 +367,8 @@ class World:
                     self._sensed_shared.clear()
                 world = self._sensed_shared[shared] = self._sense_world(g, p)
             seen[key] = (tuple(self._in_frame(i, world)), world)
-        local, self._sensed_now[i] = seen[key][0], (p, seen[key][1])
+        local, world = seen[key]
+        self._sensed_now[i] = (p, world)
         return list(local)
 
     def _sense_fresh(self, i: int, g: Grid, p: XY) -> list[SensedVertex]:
@@ -407,7 +414,7 @@ class World:
     def _sense_world(self, g: Grid, p: XY) -> tuple[tuple[float, float, bool, bool], ...]:
         """The vertices of g within rs of p (world frame), each free or not and reachable
         from p along a straight segment in W or not: shapely's part of sensing."""
-        reach = max(self.wmap.sensing_range, self.wmap.side) + SLACK * self.wmap.side
+        reach = self.sensing_reach
         labels = self._labels_near(g, p, reach)
         if not labels:
             return ()
@@ -494,7 +501,7 @@ class World:
         t = self.frames[i].to_world((move.tx, move.ty))
         d = math.hypot(t[0] - p[0], t[1] - p[1])
         ok = (
-            1e-12 < d <= max(self.wmap.sensing_range, self.wmap.side) + SLACK * self.wmap.side
+            1e-12 < d <= self.sensing_reach
             and self._move_in_w(i, p, t)
         )
         if ok:
