@@ -24,14 +24,14 @@ u32 = st.integers(0, 2**32 - 1)
 f64 = st.floats(allow_nan=False, allow_infinity=False, width=64)
 states = st.sampled_from([messages.BLOCKED, messages.OPEN, messages.VISITED])
 stages = st.sampled_from([messages.CONSENSUS, messages.SEARCH])
+i32 = st.integers(-2**31, 2**31 - 1)
 
 neighbour = st.builds(Neighbour, u32, f64, f64, st.booleans())
-sensed = st.builds(SensedVertex, f64, f64, st.booleans(), st.booleans())
+sensed = st.builds(SensedVertex, i32, i32, st.booleans(), st.booleans())
 points = st.lists(st.tuples(f64, f64), max_size=3).map(tuple)
 observation = st.builds(Observation, u32, u32, f64, f64, st.booleans(),
                         st.lists(neighbour, max_size=4).map(tuple),
                         st.lists(sensed, max_size=6).map(tuple), st.booleans(), points)
-i32 = st.integers(-2**31, 2**31 - 1)
 label = st.tuples(i32, i32)
 
 

@@ -67,3 +67,18 @@ def test_fragments_name_the_same_vertices_and_edges_in_any_basis(k1, k2, s1, s2,
                       for i, (da, db) in enumerate(NEIGHBOUR_OFFSETS) if (got_mask - 1) >> i & 1)
         assert len(blocked) == len(seen)
         assert all(math.dist(p, q) < 1e-6 for p, q in zip(blocked, seen, strict=True))
+
+
+@given(st.integers(0, 5), st.tuples(st.integers(-3, 3), st.integers(-3, 3)))
+def test_sensed_labels_follow_a_robot_onto_another_basis_of_its_lattice(turn, shift):
+    """The world labels what it sensed on the grid the robot reported; a robot that has just
+    adopted another basis of the same lattice reads those labels as its new grid's."""
+    from trigrid_agent.messages import SensedVertex
+
+    r = robot(1, 0, (0, 0))
+    sensed_on = r._sensed_grid = r.grid
+    adopted = Grid(sensed_on.theta + turn * math.pi / 3, *sensed_on.vertex(shift), 1.0)
+    sensed = tuple(SensedVertex(a, b, True, True) for a, b in [(0, 0), (1, 0), (-1, 1), (2, -3)])
+    got = r._sensed_labels(sensed, adopted)
+    assert got == [adopted.label(sensed_on.vertex(sv.label)) for sv in sensed]
+    assert r._sensed_labels(sensed, sensed_on) == [sv.label for sv in sensed]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Sequence
 
 from builtin_interfaces.msg import Time
@@ -58,17 +57,9 @@ def observation_to_msg(o: Observation, radio: Sequence[tm.RadioMessage] = ()) ->
 
 
 def _sensed_msg(sensed: Sequence[SensedVertex]) -> tm.SensedVertices:
-    return tm.SensedVertices(position=[_sensed_point(s) for s in sensed],
+    return tm.SensedVertices(a=[s.a for s in sensed], b=[s.b for s in sensed],
                              free=[s.free for s in sensed],
                              reachable=[s.reachable for s in sensed])
-
-
-@functools.lru_cache(maxsize=1 << 14)  # about 3 MiB at most
-def _sensed_point(s: SensedVertex) -> PointMsg:
-    """One Point per sensed value: the world senses from a cache, so the same values come
-    back step after step, and a message in an outgoing one is only read (when it is
-    serialised), never changed."""
-    return point(s.x, s.y)
 
 
 def observation_from_msg(m: tm.Observation) -> Observation:
@@ -81,8 +72,8 @@ def observation_from_msg(m: tm.Observation) -> Observation:
         neighbours=tuple(
             Neighbour(n.id, n.range, n.bearing, n.bearing_valid) for n in m.neighbours
         ),
-        sensed=tuple(SensedVertex(p.x, p.y, free, reachable) for p, free, reachable in zip(
-            m.sensed.position, m.sensed.free, m.sensed.reachable, strict=True)),
+        sensed=tuple(SensedVertex(a, b, free, reachable) for a, b, free, reachable in zip(
+            m.sensed.a, m.sensed.b, m.sensed.free, m.sensed.reachable, strict=True)),
         finished=m.finished,
         targets=tuple((t.x, t.y) for t in m.targets),
     )

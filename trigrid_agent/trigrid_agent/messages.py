@@ -28,10 +28,17 @@ class Neighbour:
 
 @dataclass(frozen=True)
 class SensedVertex:
-    x: float
-    y: float
+    """Vertex (a, b) of the grid the robot reported last, as the world sensed it: a label
+    names the vertex in any frame, so the world need not send (nor the robot snap) a point."""
+
+    a: int
+    b: int
     free: bool
     reachable: bool
+
+    @property
+    def label(self) -> Label:
+        return (self.a, self.b)
 
 
 @dataclass(frozen=True)

@@ -35,6 +35,7 @@ from .messages import (
     Observation,
     RadioMessage,
     RobotStatus,
+    SensedVertex,
     StepReply,
     ValueFragment,
 )
@@ -133,6 +134,7 @@ class Robot:
         # one tuple per label: the map, the logs and every peer's ledger hold the same
         # object (a label decoded anew costs about 120 bytes, and a ledger holds the map)
         self._labels: dict[Label, Label] = {}
+        self._sensed_grid: Grid | None = None  # the grid this step's observation was sensed on
 
     # ---------------------------------------------------------------- the step
     def step(self, obs: Observation, inbox: list[RadioMessage]) -> StepReply:
@@ -146,6 +148,7 @@ class Robot:
         for s in [s for s in self._geometry if s < obs.step - self.params.max_delay - 2]:
             del self._geometry[s]
 
+        self._sensed_grid = self.grid  # the grid the world sensed: the one we reported last
         if self.grid is None:  # hand-shake
             theta0 = float(self.rng.uniform(0.0, math.pi))
             self.grid = Grid(theta0, pos[0], pos[1], self.params.side)
@@ -230,10 +233,7 @@ class Robot:
         candidates: list[Label] = []
         unreachable: list[Label] = []
         sensed = obs.sensed
-        snapped = self._shared(grid.snap([sv.x for sv in sensed], [sv.y for sv in sensed], SNAP))
-        for sv, label in zip(sensed, snapped, strict=True):
-            if label is None:  # not a vertex of our grid (never from the world): the nearest
-                label = grid.label((sv.x, sv.y))
+        for sv, label in zip(sensed, self._sensed_labels(sensed, grid), strict=True):
             if not sv.free:
                 self.robot_map.mark(label, BLOCKED)
             elif is_neighbour(here, label):
@@ -286,10 +286,12 @@ class Robot:
                              pos[1] + n.range * math.sin(n.bearing))
                         )
         tol = ON_VERTEX * self.params.side
+        sensed = self._sensed_grid
+        assert sensed is not None
         options = sorted(
-            (math.hypot(sv.x - pos[0], sv.y - pos[1]), sv.x, sv.y)
-            for sv in obs.sensed
-            if sv.free and sv.reachable
+            (math.hypot(x - pos[0], y - pos[1]), x, y)
+            for sv in obs.sensed if sv.free and sv.reachable
+            for x, y in (sensed.vertex(sv.label),)
         )
         for _, x, y in options:
             if not any(math.hypot(x - ox, y - oy) <= tol for ox, oy in occupied):
@@ -359,10 +361,20 @@ class Robot:
         ours = labels if relabel.identity else map(relabel, labels)
         return [known.setdefault(lb, lb) for lb in ours]
 
-    def _shared(self, labels: list[Label | None]) -> list[Label | None]:
-        """The same labels, as the objects this robot already holds for them."""
+    def _sensed_labels(self, sensed: tuple[SensedVertex, ...], grid: Grid) -> list[Label]:
+        """The sensed vertices as labels of `grid`, as the objects this robot already holds
+        for them: the world's labels are those of the grid it sensed, which is `grid` unless
+        the robot has just adopted another basis of the same lattice (then they are moved
+        across, vertex by vertex)."""
         known = self._labels
-        return [None if lb is None else known.setdefault(lb, lb) for lb in labels]
+        if self._sensed_grid is grid:
+            return [known.setdefault(lb := sv.label, lb) for sv in sensed]
+        old = self._sensed_grid
+        assert old is not None
+        points = [old.vertex(sv.label) for sv in sensed]
+        labels = grid.snap([p[0] for p in points], [p[1] for p in points], SNAP)
+        return [known.setdefault(lb, lb) if lb is not None else grid.label(p)
+                for lb, p in zip(labels, points, strict=True)]
 
     def _shares_with(self, ledger: PeerLedger) -> bool:
         """Fragments go to a peer in stage 2 on our grid (our origin), as far as we know."""

@@ -77,11 +77,11 @@ def test_sensing_reports_the_robots_own_grid_with_free_and_reachable():
     text = BOX.replace("start: [[1,1],[2.5,1],[8,8]]", "start: [[3.5,5],[1,1],[8,8]]")
     w = World(parse(text), WorldConfig(robots=3, seed=2, frames="shared"))
     w.grids[1] = Grid(0.0, 3.5, 5.0, 1.0)
-    sensed = {(round(s.x, 6), round(s.y, 6)): s for s in w.sense(1)}
+    sensed = {s.label: s for s in w.sense(1)}     # labels of the robot's grid
     assert len(sensed) == 7
-    assert not sensed[(4.5, 5.0)].free            # inside the obstacle
-    assert sensed[(2.5, 5.0)].free and sensed[(2.5, 5.0)].reachable
-    assert sensed[(3.5, 5.0)].reachable           # where it stands
+    assert not sensed[(1, 0)].free                # (4.5, 5): inside the obstacle
+    assert sensed[(-1, 0)].free and sensed[(-1, 0)].reachable   # (2.5, 5)
+    assert sensed[(0, 0)].reachable               # where it stands
 
 
 def test_radio_graph_by_cells_equals_all_pairs_and_follows_moves():
@@ -109,11 +109,13 @@ def test_sensing_from_the_cache_equals_sensing_afresh():
     w = World(wmap, WorldConfig(robots=3, seed=2))
     w.grids[1] = Grid(0.3, 0.2, 0.1, 1.0)
     first = w.sense(1)
+    where = w._sensed_now[1][1]                              # the vertices, world frame
     assert w.sense(1) == first                               # from the cache
     g = w._world_grid(1)
     assert first == w._sense_fresh(1, g, w.positions[1])     # the same as afresh
     w.grids[1] = Grid(0.5, 0.2, 0.1, 1.0)                    # another grid: sensed anew
-    assert w.sense(1) == w._sense_fresh(1, w._world_grid(1), w.positions[1]) != first
+    assert w.sense(1) == w._sense_fresh(1, w._world_grid(1), w.positions[1])
+    assert w._sensed_now[1][1] != where
 
 
 def test_a_move_is_allowed_as_sensing_found_its_segment():
@@ -129,7 +131,7 @@ def test_a_move_is_allowed_as_sensing_found_its_segment():
         w.positions[1] = p
         w.grids[1] = Grid(float(rng.uniform(0, math.pi)), *w.frames[1].from_world(p), 1.0)
         for v in w.sense(1):
-            t = w.frames[1].to_world((v.x, v.y))
+            t = w.frames[1].to_world(w.grids[1].vertex(v.label))
             want = segment_in_w(w.wmap.free, p, t)
             assert w._move_in_w(1, p, t) == want == v.reachable
             seen.add(want)
@@ -147,7 +149,7 @@ def test_a_move_is_allowed_as_sensing_found_its_segment():
 def test_robots_on_the_common_grid_share_what_they_sense_from_a_vertex():
     """After stage 1, what one robot sensed from a vertex serves every robot that stands
     there later (shapely's work once a vertex, not once a robot): the same vertices and
-    flags as sensing afresh, the positions equal but for rounding."""
+    flags as sensing afresh, and the same labels of the robot's own grid."""
     from trigrid_world import engine
     from trigrid_world.params import RunParams
 
@@ -159,9 +161,7 @@ def test_robots_on_the_common_grid_share_what_they_sense_from_a_vertex():
         g, p = world._world_grid(i), world.positions[i]
         assert world._shared_key(i, g, p) is not None
         got, fresh = world.sense(i), world._sense_fresh(i, g, p)
-        assert [(v.free, v.reachable) for v in got] == [(v.free, v.reachable) for v in fresh]
-        assert all(math.isclose(a.x, b.x, abs_tol=1e-9) and math.isclose(a.y, b.y, abs_tol=1e-9)
-                   for a, b in zip(got, fresh, strict=True))
+        assert got == fresh
         compared += len(got)
     assert compared > 20
     visits = sum(len(v) for v in world.visits.values())

@@ -43,6 +43,8 @@ AGREED = 1e-4  # grids (radians, sides) this close are one grid for scoring
 MAX_ROBOTS = 200
 SENSE_CACHE = 4096  # positions remembered per robot: bounds memory on 20,000-vertex maps
 SHARED_TOL = 1e-9  # sides, radians: a robot's grid and position count as the common ones
+LABEL_TOL = 0.01   # sides: a sensed point is its grid's vertex up to rounding (or a shared
+                   # sensing's grid, the same lattice to SHARED_TOL however far from q)
 SHARED_CACHE = 8192  # vertices whose sensing all robots share (about 20 MiB at most)
 
 
@@ -195,6 +197,19 @@ def lb_ratio(search_steps: int | None, bound: int | None) -> float | None:
     if search_steps is None or not bound:
         return None
     return round(search_steps / bound, 4)
+
+
+def _labelled(g: Grid, world: tuple[tuple[float, float, bool, bool], ...]
+              ) -> list[SensedVertex]:
+    """Sensed vertices of g (world frame) as its labels: robot i's grid in its own frame has
+    the same labels, so they reach the robot without a change of frame."""
+    labels = g.snap([v[0] for v in world], [v[1] for v in world], LABEL_TOL)
+    out = []
+    for lb, (_, _, free, reachable) in zip(labels, world, strict=True):
+        if lb is None:
+            raise RuntimeError("a sensed vertex is no vertex of the grid it was sensed on")
+        out.append(SensedVertex(lb[0], lb[1], free, reachable))
+    return out
 
 
 @dataclass
@@ -366,19 +381,14 @@ class World:
                 if len(self._sensed_shared) >= SHARED_CACHE:
                     self._sensed_shared.clear()
                 world = self._sensed_shared[shared] = self._sense_world(g, p)
-            seen[key] = (tuple(self._in_frame(i, world)), world)
+            seen[key] = (tuple(_labelled(g, world)), world)
         local, world = seen[key]
         self._sensed_now[i] = (p, world)
         return list(local)
 
     def _sense_fresh(self, i: int, g: Grid, p: XY) -> list[SensedVertex]:
         """Sensing with no cache, shared or own: what the tests hold the caches to."""
-        return self._in_frame(i, self._sense_world(g, p))
-
-    def _in_frame(self, i: int, world: tuple[tuple[float, float, bool, bool], ...]
-                  ) -> list[SensedVertex]:
-        f = self.frames[i]
-        return [SensedVertex(*f.from_world((x, y)), fr, rc) for x, y, fr, rc in world]
+        return _labelled(g, self._sense_world(g, p))
 
     def _shared_key(self, i: int, g: Grid, p: XY) -> tuple[Label, int] | None:
         """Robots on the common grid sense the same from the same vertex: its label and the
