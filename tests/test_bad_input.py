@@ -333,8 +333,8 @@ def test_cli_processes_refuse_robots_with_another_policy(tmp_path, capsys, monke
     extra = tmp_path / "other.yaml"  # a later parameter file wins over the run's
     extra.write_text(f"/**/agent:\n  ros__parameters:\n    policy: {other}\n")
 
-    def mixed(param_file, robot_id, namespace=None):
-        cmd = real(param_file, robot_id, namespace)
+    def mixed(param_file, robot_id, namespace=None, services=True):
+        cmd = real(param_file, robot_id, namespace, services)
         return cmd + ["--params-file", str(extra)] if robot_id == 2 else cmd
 
     monkeypatch.setattr(launcher, "agent_command", mixed)

@@ -243,6 +243,7 @@ def test_a_robot_remapped_at_one_end_only_never_joins(tmp_path):
     ["--robots-per-process", "0"], ["--robots-per-process", "4"],
     ["--robots-per-process", "2", "--in-process"], ["--robots-per-process", "2", "--engine",
                                                      "direct"],
+    ["--parameter-services", "off", "--in-process"], ["--parameter-services", "maybe"],
 ])
 def test_bad_hosting_options_are_one_line_exit_2(tmp_path, args):
     out = tmp_path / "o"
@@ -302,6 +303,39 @@ def test_robots_sharing_processes_give_the_same_run(tmp_path):
     assert logs == ["robots_1-4.log", "robots_5-6.log", "world.log"], logs
     text = (out / "logs" / "robots_1-4.log").read_text()
     assert all(f"robot {i} up" in text for i in range(1, 5)), text
+
+
+def test_robots_without_parameter_services_give_the_same_run(tmp_path):
+    """--parameter-services off: every agent process is told so (its nodes are 4 DDS
+    endpoints, not 19; tests/test_parameters.py checks the node), and the run is the direct
+    engine's."""
+    out = tmp_path / "run"
+    r = subprocess.Popen([str(TRIGRID), "run", "--map", "corridors", "--robots", "3", "--seed",
+                          "2", "--policy", "split", "--parameter-services", "off", "--out",
+                          str(out), "--quiet", "--no-plot"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    agents: set[str] = set()
+    while r.poll() is None:
+        agents |= {c for c in processes_with(str(out.resolve()) + "/").values()
+                   if "agent_node" in c}
+        time.sleep(0.1)
+    _, stderr = r.communicate()
+    assert r.returncode == 0, stderr
+    assert len(agents) == 3 and all("agent_node --no-parameter-services " in c
+                                    for c in agents), agents
+    s = json.loads((out / "summary.json").read_text())
+    direct = engine.run(RunParams(map="corridors", robots=3, seed=2, policy="split")).summary()
+    for key in ("path_lengths", "search_steps", "consensus_steps", "radio_bytes"):
+        assert s[key] == direct[key], key
+
+
+def test_parameter_services_stay_on_up_to_24_robot_processes_unless_told():
+    from trigrid_world.hosts import SERVICES_UP_TO, Hosting
+
+    assert SERVICES_UP_TO == 24
+    assert Hosting().robot_services(24) and not Hosting().robot_services(25)
+    assert Hosting(parameter_services=True).robot_services(100)
+    assert not Hosting(parameter_services=False).robot_services(1)
 
 
 def test_process_groups_are_runs_of_consecutive_robots():

@@ -115,3 +115,30 @@ def test_a_standard_all_nodes_parameter_file_configures_the_run(tmp_path):
     assert r.returncode == 0, r.stderr
     s = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert (s["robots"], s["seed"], s["policy"], s["map"]) == (4, 5, "split", "corridors")
+
+
+def test_a_lean_agent_offers_no_services_and_no_rosout_but_keeps_its_parameters(ros_context):
+    """services=False (agent_node --no-parameter-services): what start-up at scale needs."""
+    from trigrid_agent.agent_node import AgentNode
+
+    full = AgentNode(1, context=ros_context, team_size=2)
+    lean = AgentNode(2, context=ros_context, team_size=2, services=False)
+    asker = rclpy.create_node("asker", context=ros_context)
+    try:
+        def endpoints(ns: str) -> tuple[list, list]:
+            return (asker.get_service_names_and_types_by_node("agent", ns),
+                    [t for t, _ in asker.get_publisher_names_and_types_by_node("agent", ns)])
+
+        deadline = time.monotonic() + 20.0
+        while time.monotonic() < deadline and not (endpoints("/robot_1")[0]
+                                                  and endpoints("/robot_2")[1]):
+            time.sleep(0.1)
+        services, topics = endpoints("/robot_1")
+        assert "/robot_1/agent/describe_parameters" in [n for n, _ in services]
+        assert "/rosout" in topics
+        services, topics = endpoints("/robot_2")
+        assert services == [] and "/rosout" not in topics and "/robot_2/state" in topics
+        assert lean.robot.params.team_size == 2 and lean.robot_id == 2
+    finally:
+        for n in (asker, lean, full):
+            n.destroy_node()

@@ -17,6 +17,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
@@ -36,11 +37,22 @@ IDENTITY = {"robot_id": (0, "this robot's id, 1..n (required)", 0, 200),
 UNMATCHED_AFTER = 15.0  # s without the world's readers before a robot says so
 
 
+def lean_node_options() -> dict[str, object]:
+    """Node options for a robot without parameter services, type-description service or
+    /rosout writer: 4 DDS endpoints instead of 19. Every participant learns every other's
+    endpoints, so at 50-100 processes these are most of what discovery carries; the robot
+    still logs to its console (its log file) and reads its parameters as ever."""
+    return {"start_parameter_services": False, "enable_rosout": False,
+            "parameter_overrides": [Parameter("start_type_description_service", value=False)]}
+
+
 class AgentNode(Node):
     def __init__(self, robot_id: int | None = None, *, context: Context | None = None,
-                 namespace: str | None = None, **overrides: object) -> None:
+                 namespace: str | None = None, services: bool = True,
+                 **overrides: object) -> None:
         ns = namespace or (topics.namespace(robot_id) if robot_id is not None else None)
-        super().__init__("agent", namespace=ns, context=context)
+        super().__init__("agent", namespace=ns, context=context,
+                         **({} if services else lean_node_options()))
         # the run's time is its step clock (step k = k s), read from each observation's stamp
         follow_step_clock(self)
         given = overrides | ({"robot_id": robot_id} if robot_id is not None else {})
@@ -112,14 +124,17 @@ WORLD_CHECK_S = 0.2     # how often to look for the world on our topics
 STARTUP_TIMEOUT_S = 300.0
 
 
-def hosted(args: list[str]) -> list[tuple[int, str]]:
+def hosted(args: list[str]) -> tuple[list[tuple[int, str]], bool]:
     """(robot id, namespace) of each robot this process hosts, from the arguments before
-    --ros-args: `--robots 1,2,3 [--namespaces /a,/b,/c]`; [] for the usual one robot of the
-    robot_id parameter."""
+    --ros-args: `--robots 1,2,3 [--namespaces /a,/b,/c]`, [] for the usual one robot of the
+    robot_id parameter; and whether its nodes offer parameter services
+    (`--no-parameter-services`: see lean_node_options)."""
     ap = argparse.ArgumentParser(prog="agent_node", exit_on_error=False, allow_abbrev=False)
     ap.add_argument("--robots", help="several robots in this process: their ids, 1,2,3")
     ap.add_argument("--namespaces", help="their namespaces in the same order "
                     "(default /robot_<id>)")
+    ap.add_argument("--no-parameter-services", action="store_true",
+                    help="no parameter or type-description services and no /rosout writer")
     try:
         ns, rest = ap.parse_known_args(args)
     except argparse.ArgumentError as exc:
@@ -127,10 +142,11 @@ def hosted(args: list[str]) -> list[tuple[int, str]]:
     if rest:
         raise ValueError(f"unknown arguments {' '.join(rest)} (ROS arguments go after "
                          "--ros-args)")
+    services = not ns.no_parameter_services
     if ns.robots is None:
         if ns.namespaces is not None:
             raise ValueError("--namespaces goes with --robots")
-        return []
+        return [], services
     try:
         ids = [int(x) for x in ns.robots.split(",")]
     except ValueError:
@@ -140,7 +156,7 @@ def hosted(args: list[str]) -> list[tuple[int, str]]:
     if len(names) != len(ids) or len(set(ids)) != len(ids) or min(ids) < 1:
         raise ValueError(f"--robots {ns.robots!r} --namespaces {ns.namespaces!r}: distinct "
                          "positive ids, one namespace each")
-    return list(zip(ids, names, strict=True))
+    return list(zip(ids, names, strict=True)), services
 
 
 UNUSED_IMPORTS = ("rosidl_generator_py.generate_py_impl", "_hashlib")
@@ -170,21 +186,21 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     nodes: list[AgentNode] = []
     try:
-        robots = hosted(remove_ros_args(argv)[1:])
+        robots, services = hosted(remove_ros_args(argv)[1:])
         if robots and any(a.startswith("robot_id:=") for a in argv):
             raise ValueError("--robots names the robots: no robot_id parameter with it")
         for rid, ns in robots:
-            nodes.append(AgentNode(rid, namespace=ns))
+            nodes.append(AgentNode(rid, namespace=ns, services=services))
             if nodes[-1].robot_id != rid:   # a robot_id parameter would name them all
                 raise ValueError("--robots names the robots: no robot_id parameter with it")
         if not nodes:
-            node = AgentNode()
+            node = AgentNode(services=services)
             if node.get_namespace() == "/":
                 # started without a namespace: its topics go under /robot_<id>, as the world
                 # expects by default (a namespace given on the command line always wins)
                 rid = node.robot_id
                 node.destroy_node()
-                node = AgentNode(namespace=topics.namespace(rid))
+                node = AgentNode(namespace=topics.namespace(rid), services=services)
             nodes.append(node)
         return spin(nodes, stop)
     except (ValueError, ParameterException) as exc:   # bad input: one line, exit 2

@@ -222,12 +222,13 @@ def hosting_from_args(args: argparse.Namespace, robots: int) -> Hosting:
     if per is not None and not 1 <= per <= robots:
         raise UsageError(f"--robots-per-process must be between 1 and the {robots} robots, "
                          f"got {per}")
+    services = {"auto": None, "on": True, "off": False}[args.parameter_services]
     spread = (elsewhere or address or domain is not None or args.ready_timeout is not None
-              or remaps or args.discovery_server or per is not None)
+              or remaps or args.discovery_server or per is not None or services is not None)
     if spread and (args.engine == "direct" or args.in_process):
         raise UsageError("--elsewhere, --domain, --dds-address, --ready-timeout, --remap, "
-                         "--discovery-server and --robots-per-process need separate processes "
-                         "(not --engine direct or --in-process)")
+                         "--discovery-server, --robots-per-process and --parameter-services "
+                         "need separate processes (not --engine direct or --in-process)")
     if args.discovery_server and address:
         raise UsageError("--discovery-server is for one host (it listens on loopback): "
                          "not with --dds-address")
@@ -235,7 +236,7 @@ def hosting_from_args(args: argparse.Namespace, robots: int) -> Hosting:
         raise UsageError("--namespaces is for ROS nodes (not --engine direct)")
     return Hosting(parse_namespaces(args.namespaces, robots), elsewhere or frozenset(),
                    domain, address, peers, args.ready_timeout or 120.0, remaps,
-                   args.discovery_server, per or 1)
+                   args.discovery_server, per or 1, services)
 
 
 def cmd_agent(args: argparse.Namespace) -> int:
@@ -407,6 +408,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--robots-per-process", type=int, metavar="K",
                      help="host K robots in each agent process (1): fewer DDS participants "
                      "and processes for big teams; a killed process loses all K")
+    run.add_argument("--parameter-services", choices=("auto", "on", "off"), default="auto",
+                     help="whether robot nodes offer parameter and type-description "
+                     "services and a /rosout writer (auto: up to 24 robot processes; 19 DDS "
+                     "endpoints a robot with them, 4 without, which start-up at scale needs)")
     run.set_defaults(func=cmd_run)
 
     ag = sub.add_parser("agent", help="start robots of a run whose world runs elsewhere",

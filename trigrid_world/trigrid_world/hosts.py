@@ -49,6 +49,9 @@ PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 """
 
 
+SERVICES_UP_TO = 24  # robot processes whose nodes keep their parameter services by default
+
+
 @dataclass(frozen=True)
 class Hosting:
     namespaces: tuple[str, ...] = ()     # per robot in id order; () is /robot_<i>
@@ -60,6 +63,17 @@ class Hosting:
     remaps: tuple[str, ...] = ()         # the world's topic remaps, FROM:=TO (ROS syntax)
     discovery_server: bool = False       # a Fast DDS discovery server instead of simple DDS
     robots_per_process: int = 1          # robots sharing one agent process (and participant)
+    parameter_services: bool | None = None  # robots' parameter services; None: up to
+                                            # SERVICES_UP_TO processes
+
+    def robot_services(self, processes: int) -> bool:
+        """Whether the robots this command starts offer parameter services. Above
+        SERVICES_UP_TO processes they do not unless asked: a robot node is then 4 DDS
+        endpoints instead of 19, and discovery (every participant learns every other's
+        endpoints) is what slows start-up at 50 processes and loses robots at 100."""
+        if self.parameter_services is not None:
+            return self.parameter_services
+        return processes <= SERVICES_UP_TO
 
     @property
     def across_hosts(self) -> bool:

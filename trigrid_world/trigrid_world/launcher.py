@@ -132,22 +132,29 @@ def world_command(param_file: Path, remaps: tuple[str, ...] = ()) -> list[str]:
 ROBOT_PYTHON = (sys.executable, "-OO")
 
 
-def agent_command(param_file: Path, robot_id: int, namespace: str | None = None) -> list[str]:
+def agent_command(param_file: Path, robot_id: int, namespace: str | None = None,
+                  services: bool = True) -> list[str]:
     """One robot's process: its id is the robot_id parameter; the namespace only places its
-    topics (/robot_<id> unless another is given)."""
+    topics (/robot_<id> unless another is given). `services` False: a lean node (no
+    parameter services, see agent_node.lean_node_options)."""
     ns = namespace or f"/robot_{robot_id}"
-    return [*ROBOT_PYTHON, "-m", "trigrid_agent.agent_node",
+    return [*ROBOT_PYTHON, "-m", "trigrid_agent.agent_node", *_lean(services),
             "--ros-args", "-r", f"__ns:={ns}", "-p", f"robot_id:={robot_id}",
             "--params-file", str(param_file)]
 
 
-def agents_command(param_file: Path, robots: list[tuple[int, str]]) -> list[str]:
+def agents_command(param_file: Path, robots: list[tuple[int, str]],
+                   services: bool = True) -> list[str]:
     """One process for several robots, (id, namespace) each: one DDS participant and one
     executor for all of them."""
-    return [*ROBOT_PYTHON, "-m", "trigrid_agent.agent_node",
+    return [*ROBOT_PYTHON, "-m", "trigrid_agent.agent_node", *_lean(services),
             "--robots", ",".join(str(i) for i, _ in robots),
             "--namespaces", ",".join(ns for _, ns in robots),
             "--ros-args", "--params-file", str(param_file)]
+
+
+def _lean(services: bool) -> tuple[str, ...]:
+    return () if services else ("--no-parameter-services",)
 
 
 def processes_of(out_dir: Path) -> dict[int, str]:

@@ -151,14 +151,22 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
                 cmd, extra, address = discovery_server(domain)
                 group.start("discovery", cmd, env | extra, logs / "discovery.log", service=True)
                 env = env | {"ROS_DISCOVERY_SERVER": address}
-            for ids in process_groups(params.robots, hosting):
+            groups = process_groups(params.robots, hosting)
+            services = hosting.robot_services(len(groups))
+            if not services and hosting.parameter_services is None and not progress.quiet:
+                print(f"{len(groups)} robot processes: their nodes offer no parameter "
+                      "services (fewer DDS endpoints to discover; --parameter-services on "
+                      "keeps them)", flush=True)
+            for ids in groups:
                 if len(ids) == 1:
                     i = ids[0]
-                    group.start(f"robot_{i}", agent_command(param_file, i, hosting.namespace(i)),
+                    group.start(f"robot_{i}", agent_command(param_file, i, hosting.namespace(i),
+                                                            services),
                                 env, logs / f"robot_{i}.log", robot=True)
                 else:
                     name = f"robots_{ids[0]}-{ids[-1]}"
-                    cmd = agents_command(param_file, [(i, hosting.namespace(i)) for i in ids])
+                    cmd = agents_command(param_file, [(i, hosting.namespace(i)) for i in ids],
+                                         services)
                     group.start(name, cmd, env, logs / f"{name}.log", robot=True)
             if hosting.elsewhere:
                 tell_elsewhere(hosting, param_file, domain)
