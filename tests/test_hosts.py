@@ -278,27 +278,34 @@ def test_the_world_refuses_namespaces_that_cannot_name_the_team():
             robot_namespaces([1, 2], bad)
 
 
-def test_robots_sharing_processes_give_the_same_run(tmp_path):
-    """--robots-per-process 4 with 6 robots: two agent processes (robots 1-4 and 5-6), one DDS
-    participant each, and the run of six robot processes (the direct engine's)."""
-    out = tmp_path / "run"
-    r = subprocess.Popen([str(TRIGRID), "run", "--map", "corridors", "--robots", "6", "--seed",
-                          "2", "--policy", "split", "--robots-per-process", "4", "--out",
-                          str(out), "--quiet", "--no-plot"],
+def run_watching_agents(out: Path, robots: int, *options: str) -> set[str]:
+    """`trigrid run` of split on corridors, seed 2, with `options`; the command lines of its
+    agent processes. The run must be the direct engine's."""
+    r = subprocess.Popen([str(TRIGRID), "run", "--map", "corridors", "--robots", str(robots),
+                          "--seed", "2", "--policy", "split", *options, "--out", str(out),
+                          "--quiet", "--no-plot"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     agents: set[str] = set()
     while r.poll() is None:
         agents |= {c for c in processes_with(str(out.resolve()) + "/").values()
                    if "agent_node" in c}
         time.sleep(0.1)
-    stdout, stderr = r.communicate()
+    _, stderr = r.communicate()
     assert r.returncode == 0, stderr
+    s = json.loads((out / "summary.json").read_text())
+    direct = engine.run(RunParams(map="corridors", robots=robots, seed=2, policy="split"))
+    for key in ("path_lengths", "search_steps", "consensus_steps", "radio_bytes"):
+        assert s[key] == direct.summary()[key], key
+    return agents
+
+
+def test_robots_sharing_processes_give_the_same_run(tmp_path):
+    """--robots-per-process 4 with 6 robots: two agent processes (robots 1-4 and 5-6), one DDS
+    participant each, and the run of six robot processes (the direct engine's)."""
+    out = tmp_path / "run"
+    agents = run_watching_agents(out, 6, "--robots-per-process", "4")
     assert len(agents) == 2 and any("--robots 1,2,3,4 " in c for c in agents), agents
     assert any("--robots 5,6 --namespaces /robot_5,/robot_6 " in c for c in agents), agents
-    s = json.loads((out / "summary.json").read_text())
-    direct = engine.run(RunParams(map="corridors", robots=6, seed=2, policy="split")).summary()
-    for key in ("path_lengths", "search_steps", "consensus_steps", "radio_bytes"):
-        assert s[key] == direct[key], key
     logs = sorted(p.name for p in (out / "logs").iterdir())
     assert logs == ["robots_1-4.log", "robots_5-6.log", "world.log"], logs
     text = (out / "logs" / "robots_1-4.log").read_text()
@@ -309,24 +316,9 @@ def test_robots_without_parameter_services_give_the_same_run(tmp_path):
     """--parameter-services off: every agent process is told so (its nodes are 4 DDS
     endpoints, not 19; tests/test_parameters.py checks the node), and the run is the direct
     engine's."""
-    out = tmp_path / "run"
-    r = subprocess.Popen([str(TRIGRID), "run", "--map", "corridors", "--robots", "3", "--seed",
-                          "2", "--policy", "split", "--parameter-services", "off", "--out",
-                          str(out), "--quiet", "--no-plot"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    agents: set[str] = set()
-    while r.poll() is None:
-        agents |= {c for c in processes_with(str(out.resolve()) + "/").values()
-                   if "agent_node" in c}
-        time.sleep(0.1)
-    _, stderr = r.communicate()
-    assert r.returncode == 0, stderr
+    agents = run_watching_agents(tmp_path / "run", 3, "--parameter-services", "off")
     assert len(agents) == 3 and all("agent_node --no-parameter-services " in c
                                     for c in agents), agents
-    s = json.loads((out / "summary.json").read_text())
-    direct = engine.run(RunParams(map="corridors", robots=3, seed=2, policy="split")).summary()
-    for key in ("path_lengths", "search_steps", "consensus_steps", "radio_bytes"):
-        assert s[key] == direct[key], key
 
 
 def test_parameter_services_stay_on_up_to_24_robot_processes_unless_told():
