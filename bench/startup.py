@@ -3,6 +3,7 @@ until its first step?
 
     . scripts/env.sh && python bench/startup.py [--robots 50] [--runs 20] [--map office]
         [--max-steps 20] [--out runs/startup] [--discovery-server] [--robots-per-process K]
+        [--parameter-services auto|on|off]
 
 Each run is `trigrid run` with one process per robot, ended after --max-steps steps (the
 search itself is not what is measured). Per run it reads the world's log: the seconds until
@@ -76,6 +77,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="runs with `trigrid run --discovery-server`")
     ap.add_argument("--robots-per-process", type=int, default=1, metavar="K",
                     help="runs with `trigrid run --robots-per-process K`")
+    ap.add_argument("--parameter-services", choices=("auto", "on", "off"), default="auto",
+                    help="runs with `trigrid run --parameter-services ...` (robot nodes with "
+                    "or without their parameter services)")
     args = ap.parse_args(argv)
     if args.runs < 1 or args.robots < 1 or args.max_steps < 1:
         raise SystemExit("startup.py: --runs, --robots and --max-steps must be at least 1")
@@ -87,7 +91,9 @@ def main(argv: list[str] | None = None) -> int:
         seed = args.first_seed + k
         extra = (("--discovery-server",) if args.discovery_server else ()) + (
             ("--robots-per-process", str(args.robots_per_process))
-            if args.robots_per_process > 1 else ())
+            if args.robots_per_process > 1 else ()) + (
+            ("--parameter-services", args.parameter_services)
+            if args.parameter_services != "auto" else ())
         row = one(args.robots, args.map, seed, args.max_steps, out / f"{stamp}-s{seed}", extra)
         rows.append(row)
         print(f"run {k + 1}/{args.runs} seed {seed}: "

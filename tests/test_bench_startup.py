@@ -57,3 +57,25 @@ def test_robots_sharing_a_process_have_their_log_found(tmp_path):
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert "4 robots, 2 a process on corridors: 1/1 came up" in r.stdout
+
+
+def test_the_startup_bench_passes_its_hosting_options_on(tmp_path, monkeypatch):
+    """--parameter-services and --robots-per-process reach every `trigrid run`; auto, the
+    default, is left to the run."""
+    bench = bench_module("startup")
+    commands: list[list[str]] = []
+
+    def fake_run(cmd, **kw):
+        commands.append(cmd)
+        return subprocess.CompletedProcess(cmd, 1, "", "trigrid: no world")
+
+    monkeypatch.setattr(bench.subprocess, "run", fake_run)
+    base = ["--robots", "4", "--runs", "2", "--map", "corridors", "--out", str(tmp_path)]
+    assert bench.main([*base, "--parameter-services", "off", "--robots-per-process", "2"]) == 1
+    assert len(commands) == 2
+    for cmd in commands:
+        i = cmd.index("--parameter-services")
+        assert cmd[i + 1] == "off" and cmd[cmd.index("--robots-per-process") + 1] == "2"
+    commands.clear()
+    bench.main(base)
+    assert commands and not any("--parameter-services" in c for c in commands)
