@@ -257,6 +257,7 @@ def test_bad_hosting_options_are_one_line_exit_2(tmp_path, args):
     (["--id", "1"], "--domain"), (["--ids", "1-9", "--domain", "3"], "1..3"),
     (["--domain", "3"], "--id N or --ids"),
     (["--ids", "1-2", "--namespace", "/x", "--domain", "3"], "with --id"),
+    (["--id", "1", "--domain", "3", "--parameter-services", "maybe"], "invalid choice"),
 ])
 def test_bad_agent_options_are_one_line_exit_2(tmp_path, args, says):
     pf = tmp_path / "params.yaml"
@@ -265,6 +266,31 @@ def test_bad_agent_options_are_one_line_exit_2(tmp_path, args, says):
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and says in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("choice, lean", [("off", True), ("on", False), ("auto", False)])
+def test_trigrid_agent_starts_its_robots_with_or_without_parameter_services(
+        tmp_path, monkeypatch, choice, lean):
+    """`trigrid agent --parameter-services` reaches every robot process it starts (auto: with
+    them, for the few robots one command starts here)."""
+    from trigrid_tools import cli
+
+    pf = tmp_path / "params.yaml"
+    pf.write_text("/world:\n  ros__parameters:\n    robots: 3\n")
+    started: list[list[str]] = []
+
+    class Stand:
+        def __init__(self, cmd, env=None):
+            started.append(cmd)
+
+        def wait(self):
+            return 0
+
+    monkeypatch.setattr(subprocess, "Popen", Stand)
+    code = cli.main(["agent", "--ids", "1-3", "--domain", "3", "--params-file", str(pf),
+                     "--parameter-services", choice])
+    assert code == 0 and len(started) == 3
+    assert all(("--no-parameter-services" in cmd) == lean for cmd in started), started
 
 
 def test_the_world_refuses_namespaces_that_cannot_name_the_team():

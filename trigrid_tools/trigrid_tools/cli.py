@@ -208,6 +208,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0 if summary["complete"] or summary.get("targets_known_step") is not None else 1
 
 
+SERVICES = {"auto": None, "on": True, "off": False}  # --parameter-services: Hosting's value
+
+
 def hosting_from_args(args: argparse.Namespace, robots: int) -> Hosting:
     """Namespaces, robots started elsewhere and DDS across hosts, checked against the engine:
     only separate processes can have robots elsewhere or talk DDS beyond loopback."""
@@ -222,7 +225,7 @@ def hosting_from_args(args: argparse.Namespace, robots: int) -> Hosting:
     if per is not None and not 1 <= per <= robots:
         raise UsageError(f"--robots-per-process must be between 1 and the {robots} robots, "
                          f"got {per}")
-    services = {"auto": None, "on": True, "off": False}[args.parameter_services]
+    services = SERVICES[args.parameter_services]
     spread = (elsewhere or address or domain is not None or args.ready_timeout is not None
               or remaps or args.discovery_server or per is not None or services is not None)
     if spread and (args.engine == "direct" or args.in_process):
@@ -268,9 +271,12 @@ def cmd_agent(args: argparse.Namespace) -> int:
     if domain is None:
         raise UsageError("--domain N is required: the ROS_DOMAIN_ID the run printed")
     address, peers = parse_dds(args.dds_address, args.dds_peers, domain)
+    services = Hosting(parameter_services=SERVICES[args.parameter_services]).robot_services(
+        len(ids))
     with tempfile.TemporaryDirectory(prefix="trigrid-agent-") as tmp:
         env = host_env(domain, address, peers, Path(tmp)) if address else ros_env(domain)
-        procs = [subprocess.Popen(agent_command(pf.resolve(), i, args.namespace), env=env)
+        procs = [subprocess.Popen(agent_command(pf.resolve(), i, args.namespace, services),
+                                  env=env)
                  for i in ids]
         try:
             codes = [p.wait() for p in procs]
@@ -408,7 +414,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--robots-per-process", type=int, metavar="K",
                      help="host K robots in each agent process (1): fewer DDS participants "
                      "and processes for big teams; a killed process loses all K")
-    run.add_argument("--parameter-services", choices=("auto", "on", "off"), default="auto",
+    run.add_argument("--parameter-services", choices=tuple(SERVICES), default="auto",
                      help="whether robot nodes offer parameter and type-description "
                      "services and a /rosout writer (auto: up to 24 robot processes; 19 DDS "
                      "endpoints a robot with them, 4 without, which start-up at scale needs)")
@@ -425,6 +431,9 @@ def build_parser() -> argparse.ArgumentParser:
     ag.add_argument("--domain", type=int, help="the run's ROS_DOMAIN_ID (required)")
     ag.add_argument("--dds-address", help="this host's address for DDS")
     ag.add_argument("--dds-peers", help="the other hosts' addresses, comma-separated")
+    ag.add_argument("--parameter-services", choices=tuple(SERVICES), default="auto",
+                    help="as for run (auto: with them when this command starts up to 24 "
+                    "robots)")
     ag.set_defaults(func=cmd_agent)
 
     ins = sub.add_parser("inspect", help="summarize recorded runs from their bags",
