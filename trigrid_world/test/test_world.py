@@ -112,9 +112,9 @@ def test_sensing_from_the_cache_equals_sensing_afresh():
     where = w._sensed_now[1][1]                              # the vertices, world frame
     assert w.sense(1) == first                               # from the cache
     g = w._world_grid(1)
-    assert first == w._sense_fresh(1, g, w.positions[1])     # the same as afresh
+    assert first == w._sense_fresh(g, w.positions[1])     # the same as afresh
     w.grids[1] = Grid(0.5, 0.2, 0.1, 1.0)                    # another grid: sensed anew
-    assert w.sense(1) == w._sense_fresh(1, w._world_grid(1), w.positions[1])
+    assert w.sense(1) == w._sense_fresh(w._world_grid(1), w.positions[1])
     assert w._sensed_now[1][1] != where
 
 
@@ -160,7 +160,7 @@ def test_robots_on_the_common_grid_share_what_they_sense_from_a_vertex():
     for i in world.live:
         g, p = world._world_grid(i), world.positions[i]
         assert world._shared_key(i, g, p) is not None
-        got, fresh = world.sense(i), world._sense_fresh(i, g, p)
+        got, fresh = world.sense(i), world._sense_fresh(g, p)
         assert got == fresh
         compared += len(got)
     assert compared > 20

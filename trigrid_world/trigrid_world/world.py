@@ -386,7 +386,7 @@ class World:
         self._sensed_now[i] = (p, world)
         return list(local)
 
-    def _sense_fresh(self, i: int, g: Grid, p: XY) -> list[SensedVertex]:
+    def _sense_fresh(self, g: Grid, p: XY) -> list[SensedVertex]:
         """Sensing with no cache, shared or own: what the tests hold the caches to."""
         return _labelled(g, self._sense_world(g, p))
 
