@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from trigrid_agent import policy
-from trigrid_agent.grid import Grid, neighbours
+from trigrid_agent.grid import NEIGHBOUR_OFFSETS, Grid, neighbours
 from trigrid_agent.messages import BLOCKED, OPEN, VISITED
 from trigrid_agent.policy import paths
 from trigrid_agent.policy.base import View
@@ -140,14 +140,33 @@ def test_split_sends_two_robots_that_hear_each_other_to_different_ends():
 
 
 def test_split_respects_a_declared_target():
-    # robot 2 at 5, robot 1 at 7: by distance the unvisited vertex 0 falls to robot 2 ...
-    m = corridor(13, range(1, 12), (0, 12))
+    # a corridor 0..12 (unvisited at both ends) with a side branch up from 6, where robot 1
+    # stands at its far end: both ends are nearer to robot 2 (at 5) than to robot 1 (9 steps)
+    free = {(a, 0) for a in range(13)} | {(6, 1), (6, 2), (6, 3)}
+    m = RobotMap()
+    for v in sorted(free):
+        m.mark(v, OPEN if v in ((0, 0), (12, 0)) else VISITED)
+    for w in {w for v in free for w in neighbours(v)} - free:
+        m.mark(w, BLOCKED)
+    robot1 = {1: GRID.vertex((6, 3))}
     p2 = policy.make("split", np.random.default_rng(0), 2)
-    assert p2.choose(view(m, (5, 0), others={1: GRID.vertex((7, 0))})) == (4, 0)
+    assert p2.choose(view(m, (5, 0), others=robot1)) == (4, 0)     # the nearer end, 0
     # ... but robot 1 declared it is headed for 1, next to 0: robot 2 takes the other end
     p2 = policy.make("split", np.random.default_rng(0), 2)
-    nxt = p2.choose(view(m, (5, 0), others={1: GRID.vertex((7, 0))}, claims={1: (1, 0)}))
-    assert nxt == (6, 0)
+    assert p2.choose(view(m, (5, 0), others=robot1, claims={1: (1, 0)})) == (6, 0)
+    assert p2.target == (12, 0)
+
+
+def test_split_without_ground_of_its_own_heads_where_fewest_robots_are_nearer():
+    # robot 3 at 10 owns neither end: robots 1 and 2 (at 9, 8) are nearer to 0, robot 4 (at
+    # 13) is nearer to 20. It is least outdone at 0 (8 steps for them, 10 for it, against 7
+    # and 10 at 20), but two robots are ahead of it there and one at 20: it heads for 20
+    m = corridor(21, range(1, 20), (0, 20))
+    others = {1: GRID.vertex((9, 0)), 2: GRID.vertex((8, 0)), 4: GRID.vertex((13, 0))}
+    for seed in range(5):
+        p = policy.make("split", np.random.default_rng(seed), 3)
+        assert p.choose(view(m, (10, 0), others=others)) == (11, 0)
+        assert p.target == (20, 0)
 
 
 def test_split_alone_hugs_what_is_done_then_follows_its_heading():
@@ -210,11 +229,22 @@ def test_searches_match_brute_force(cells, seed):
         assert len(paths.path_to(parent, start, v)) == dist[v]
     srcs = [(int(i) + 1, free[int(j)]) for i, j in
             enumerate(rng.integers(len(free), size=min(3, len(free))))]
-    d2, owner = paths.owners(m, srcs)
-    assert d2 == brute_distances(m, [lb for _, lb in srcs])
-    for v, o in owner.items():
-        best = min((brute_distances(m, [lb]).get(v, 10 ** 9), sid) for sid, lb in srcs)
-        assert o == best[1]
+    me = int(rng.integers(5))                        # our id among the peers' 1..3, or not
+    peers = [(sid, lb) for sid, lb in srcs if sid != me]
+    order = tuple(NEIGHBOUR_OFFSETS[i] for i in rng.permutation(6))
+    solo, solo_parent, solo_found = paths.search(m, start, offsets=order, stop_at_first=False)
+    dist_t, parent_t, mine = paths.territory(m, me, start, peers, offsets=order)
+    theirs = {v: min(((brute_distances(m, [lb]).get(v, 10 ** 9), sid) for sid, lb in peers),
+                     default=(10 ** 9, 10 ** 9)) for v in solo_found}
+    ours = [v for v in solo_found if (solo[v], me) < theirs[v]]
+    assert mine == [v for v in ours if solo[v] == min(solo[w] for w in ours)]  # the nearest
+    for v in mine:                                   # the same distances and paths as alone
+        assert dist_t[v] == solo[v]
+        assert paths.path_to(parent_t, start, v) == paths.path_to(solo_parent, start, v)
+    rank = paths.ranks(m, dist, me, peers, found)
+    for v in found:
+        assert rank[v] == sum((brute_distances(m, [lb]).get(v, 10 ** 9), sid) < (dist[v], me)
+                              for sid, lb in peers)
 
 
 def test_split_leaves_a_vertex_a_peer_declared_to_the_peer():

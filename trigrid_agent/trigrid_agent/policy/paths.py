@@ -11,7 +11,7 @@ bounding box are allowed too: the robot's sensing fills the gap as it goes.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable, Collection
+from collections.abc import Collection
 
 from ..grid import NEIGHBOUR_OFFSETS, Label
 from ..messages import BLOCKED, OPEN
@@ -20,14 +20,15 @@ from ..robot_map import RobotMap
 Edge = tuple[Label, Label]
 
 
-def _passable_boxed(robot_map: RobotMap) -> Callable[[Label], bool]:
+def _box(robot_map: RobotMap) -> tuple[int, int, int, int]:
+    """The labels' bounding box grown by one: where unknown vertices may be crossed (empty
+    when the map is)."""
     states = robot_map.states
     if not states:
-        return lambda v: False
+        return 0, -1, 0, -1
     a = [lb[0] for lb in states]
     b = [lb[1] for lb in states]
-    a0, a1, b0, b1 = min(a) - 1, max(a) + 1, min(b) - 1, max(b) + 1
-    return lambda v: states.get(v, 0) != BLOCKED and a0 <= v[0] <= a1 and b0 <= v[1] <= b1
+    return min(a) - 1, max(a) + 1, min(b) - 1, max(b) + 1
 
 
 def _bfs(
@@ -37,13 +38,21 @@ def _bfs(
     offsets: tuple[Label, ...],
     unknown: bool,
     stop_at_first: bool,
+    limit: int | None = None,
+    nearest_of: int | None = None,
 ) -> tuple[dict[Label, int], dict[Label, Label], dict[Label, int], list[Label]]:
     """Breadth-first search from every (id, vertex) source at once, the one loop behind
-    `search` and `owners`: (distance, parent, id of the nearest source, OPEN vertices in the
-    order found). Sources enter the queue in id order and every level of the queue keeps that
-    order, so a vertex at equal distance from two sources goes to the lower id."""
-    passable = _passable_boxed(robot_map) if unknown else None
-    states = robot_map.states
+    `search`, `territory` and `ranks`: (distance, parent, id of the nearest source, OPEN
+    vertices in the order found), out to `limit` steps, or with `nearest_of` to the distance
+    of the first OPEN vertex that falls to that source. Sources enter the queue in id order
+    and every level of the queue keeps that order, so a vertex at equal distance from two
+    sources goes to the lower id. The policies run it several times a robot-step: it is
+    written for speed (locals, blocked edges by their first vertex)."""
+    get = robot_map.states.get
+    a0, a1, b0, b1 = _box(robot_map) if unknown else (0, -1, 0, -1)
+    cut: dict[Label, set[Label]] = {}
+    for u, w in blocked:
+        cut.setdefault(u, set()).add(w)
     dist: dict[Label, int] = {}
     parent: dict[Label, Label] = {}
     owner: dict[Label, int] = {}
@@ -53,21 +62,38 @@ def _bfs(
         if lb not in dist:
             dist[lb], owner[lb] = 0, sid
             queue.append(lb)
+    depth = -1 if limit is None else limit
+    pop, push = queue.popleft, queue.append
     while queue:
-        u = queue.popleft()
+        u = pop()
         du = dist[u] + 1
+        if du > depth >= 0:
+            break                                  # the queue is in order of distance
+        ua, ub = u
+        ou = owner[u]
+        cu = cut.get(u)
         for da, db in offsets:
-            w = (u[0] + da, u[1] + db)
-            if w in dist or (u, w) in blocked:
+            w = (ua + da, ub + db)
+            if w in dist:
                 continue
-            if not (passable(w) if passable else states.get(w, 0) >= OPEN):
+            s = get(w, 0)
+            if unknown:
+                if s == BLOCKED or not (a0 <= w[0] <= a1 and b0 <= w[1] <= b1):
+                    continue
+            elif s < OPEN:
                 continue
-            dist[w], parent[w], owner[w] = du, u, owner[u]
-            if states.get(w, 0) == OPEN:
+            if cu is not None and w in cu:
+                continue
+            dist[w] = du
+            parent[w] = u
+            owner[w] = ou
+            if s == OPEN:
                 found.append(w)
                 if stop_at_first:
                     return dist, parent, owner, found
-            queue.append(w)
+                if ou == nearest_of and depth < 0:
+                    depth = du                     # the rest of this level, then stop
+            push(w)
     return dist, parent, owner, found
 
 
@@ -113,16 +139,49 @@ def nearest_open(
     return None
 
 
-def owners(
+def territory(
     robot_map: RobotMap,
-    sources: list[tuple[int, Label]],
+    me: int,
+    start: Label,
+    peers: list[tuple[int, Label]],
+    blocked: Collection[Edge] = (),
+    offsets: tuple[Label, ...] = NEIGHBOUR_OFFSETS,
+    unknown: bool = False,
+) -> tuple[dict[Label, int], dict[Label, Label], list[Label]]:
+    """What falls to us (id `me`, at `start`) when every vertex goes to the nearest robot,
+    ties to the lower id: one breadth-first search from us and every (id, vertex) peer at
+    once. Returns (distance, parent, our nearest OPEN vertices in the order found: every one
+    at the least distance, where the search stops; none if nothing falls to us). For them,
+    these are what a search from us alone with the same offsets gives: each level of the
+    queue is in id order, and a shortest path to a vertex that is ours crosses only vertices
+    that are ours, so one search does the work of two."""
+    dist, parent, owner, found = _bfs(robot_map, [(me, start), *peers], blocked, offsets,
+                                      unknown, False, nearest_of=me)
+    return dist, parent, [v for v in found if owner[v] == me]
+
+
+def ranks(
+    robot_map: RobotMap,
+    mine: dict[Label, int],
+    me: int,
+    peers: list[tuple[int, Label]],
+    targets: list[Label],
     blocked: Collection[Edge] = (),
     unknown: bool = False,
-) -> tuple[dict[Label, int], dict[Label, int]]:
-    """Breadth-first search from several robots at once: (distance, nearest source's id).
-
-    Equal distances go to the lower id, so every robot that holds the same map and hears the
-    same peers splits the map the same way.
-    """
-    dist, _, owner, _ = _bfs(robot_map, sources, blocked, NEIGHBOUR_OFFSETS, unknown, False)
-    return dist, owner
+) -> dict[Label, int]:
+    """For each target, how many peers (id, vertex) are nearer to it than we are (`mine`: our
+    distances; equal distances go to the lower id): the rank of MinPos (Bautin et al., 2012).
+    One search per peer, each only as deep as our farthest target, since a peer farther than
+    we are is not counted."""
+    out = dict.fromkeys(targets, 0)
+    if not targets:
+        return out
+    depth = max(mine[v] for v in targets)
+    for j, lb in peers:
+        theirs, _, _, _ = _bfs(robot_map, [(j, lb)], blocked, NEIGHBOUR_OFFSETS, unknown,
+                               False, depth)
+        for v in targets:
+            d = theirs.get(v)
+            if d is not None and (d, j) < (mine[v], me):
+                out[v] += 1
+    return out

@@ -6,7 +6,9 @@ robot nearest to it along the grid — itself, a robot it perceives within rc (r
 bearing), or the target that robot declared over the radio — ties to the lower id. The robot
 heads for the nearest vertex that falls to itself. Where nothing falls to it, it takes an
 unvisited neighbour as far from the others as it can, or else heads for the frontier vertex
-where it is least outdone (the one that is nearest to it relative to the others). A vertex a
+with the fewest robots it perceives nearer to it than itself, the nearest of those (the rank
+of MinPos, Bautin et al. 2012): robots left without ground of their own fan out to different
+parts of the frontier instead of queueing behind the same robot. A vertex a
 peer stands on or declared is treated as visited: the map learns of such a visit only a step
 or two later (the radio's latency).
 
@@ -36,7 +38,6 @@ from .nearest import Nearest
 
 PATIENCE = 50  # steps without a map change before the robot stops re-dividing and commits
 HEADING = 4.0  # weight of the heading's cosine against one bordering visited/blocked vertex
-FAR = 1 << 30
 
 
 def _enclosure(states: dict[Label, int], v: Label) -> int:
@@ -120,26 +121,31 @@ class Split(Nearest):
     def _divide(self, view: View, unvisited: list[Label]) -> Label | None:
         m = view.robot_map
         order = tuple(NEIGHBOUR_OFFSETS[i] for i in self.rng.permutation(6))
+        stand = [(j, view.grid.label(p)) for j, p in view.others.items()]
+        peers = stand + [(j, t) for j, t in view.claims.items() if j in view.others]
         found: list[Label] = []
         for unknown in (False, True):
+            dist, parent, mine = paths.territory(m, self.me, view.here, peers, self.blocked,
+                                                 order, unknown)
+            if mine:
+                break
+            # nothing falls to us: our own distances to every unvisited vertex we reach
             dist, parent, found = paths.search(m, view.here, self.blocked, order, unknown,
                                                stop_at_first=False)
             if found:
                 break
-        if not found:
-            return self.follow(view)
-        peers = [(j, view.grid.label(p)) for j, p in view.others.items()]
-        peers += [(j, t) for j, t in view.claims.items() if j in view.others]
-        theirs, owner = paths.owners(m, peers, self.blocked, unknown)
-        mine = [v for v in found
-                if (dist[v], self.me) < (theirs.get(v, FAR), owner.get(v, FAR))]
         if mine:
             best = min(mine, key=lambda v: (dist[v], -_enclosure(m.states, v)))
+        elif not found:
+            return self.follow(view)
         elif unvisited:
             self.plan = []
             return self._farthest_from_others(view, unvisited)
         else:
-            best = max(found, key=lambda v: (theirs.get(v, FAR) - dist[v], -dist[v]))
+            # ranked by where the robots stand: a declared target moves as its robot
+            # re-divides, and counting it as well made no team faster
+            rank = paths.ranks(m, dist, self.me, stand, found, self.blocked, unknown)
+            best = min(found, key=lambda v: (rank[v], dist[v]))
         self.plan = paths.path_to(parent, view.here, best)
         self.planned_at = -1  # re-divide at the next step
         nxt = self.plan[0]
