@@ -247,6 +247,29 @@ def test_searches_match_brute_force(cells, seed):
                               for sid, lb in peers)
 
 
+def test_territory_gives_every_nearest_vertex_of_its_own_however_it_was_reached():
+    # visited up to one step from (0, 0), open at two and three: the twelve open vertices two
+    # steps away are found from six different parents; the search stops once that level is
+    # complete, and the farther ones are not among the nearest
+    m = RobotMap()
+    ring1 = set(neighbours((0, 0)))
+    ring2 = {w for v in ring1 for w in neighbours(v)} - ring1 - {(0, 0)}
+    ring3 = {w for v in ring2 for w in neighbours(v)} - ring2 - ring1
+    for v in [(0, 0), *ring1]:
+        m.mark(v, VISITED)
+    for v in ring2 | ring3:
+        m.mark(v, OPEN)
+    dist, parent, mine = paths.territory(m, 1, (0, 0), [])
+    assert sorted(mine) == sorted(ring2) and len(ring2) == 12
+    assert all(dist[v] == 2 and len(paths.path_to(parent, (0, 0), v)) == 2 for v in mine)
+    # we are robot 2; robot 1 at (3, 0) takes (2, 0), one step from it, and the two vertices
+    # two steps from both of us (ties go to the lower id)
+    _, _, shared = paths.territory(m, 2, (0, 0), [(1, (3, 0))])
+    assert set(shared) == ring2 - {(2, 0), (2, -1), (1, 1)}
+    _, _, ahead = paths.territory(m, 1, (0, 0), [(2, (3, 0))])
+    assert set(ahead) == ring2 - {(2, 0)}
+
+
 def test_split_leaves_a_vertex_a_peer_declared_to_the_peer():
     # robot 2 at (0, 0): unvisited neighbours (1, 0) and (0, 1), both nearer (by id) to robot 1
     # at (1, 1); robot 1 declared (1, 0), so robot 2 takes (0, 1), whatever its draws
