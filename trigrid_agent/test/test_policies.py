@@ -270,6 +270,19 @@ def test_territory_gives_every_nearest_vertex_of_its_own_however_it_was_reached(
     assert set(ahead) == ring2 - {(2, 0)}
 
 
+def test_territory_stops_once_nothing_more_can_fall_to_us():
+    # a corridor of 50 open vertices; robot 1 stands between us (robot 2, at its end) and
+    # all of it: the search ends once our only vertex is expanded, not at the corridor's end
+    m = RobotMap()
+    for a in range(50):
+        m.mark((a, 0), OPEN)
+    dist, _, mine = paths.territory(m, 2, (0, 0), [(1, (1, 0))])
+    assert mine == []
+    assert len(dist) <= 3
+    _, _, alone = paths.territory(m, 2, (0, 0), [])
+    assert alone == [(1, 0)]
+
+
 def test_split_leaves_a_vertex_a_peer_declared_to_the_peer():
     # robot 2 at (0, 0): unvisited neighbours (1, 0) and (0, 1), both nearer (by id) to robot 1
     # at (1, 1); robot 1 declared (1, 0), so robot 2 takes (0, 1), whatever its draws

@@ -1,9 +1,10 @@
 import itertools
 
 import numpy as np
+import pytest
 
 from trigrid_agent.messages import BLOCKED, OPEN, VISITED
-from trigrid_agent.robot_map import PeerLedger, RobotMap
+from trigrid_agent.robot_map import PeerLedger, Raises, RobotMap
 
 
 def test_merge_is_a_per_vertex_maximum_in_any_order():
@@ -21,6 +22,30 @@ def test_merge_is_a_per_vertex_maximum_in_any_order():
         assert m.states == want
         assert m.open_count == sum(1 for s in want.values() if s == OPEN)
         assert m.visited_count == sum(1 for s in want.values() if s == VISITED)
+        r = Raises()                                  # last visits, edge masks, finds
+        assert r.merge(entries[i] for i in perm) == len(r.log) and r.merge(entries) == 0
+        assert r.states == want
+
+
+@pytest.mark.parametrize("bad", [0, 4, -1])
+def test_unknown_states_are_refused_whether_or_not_they_would_raise_the_vertex(bad):
+    m = RobotMap()
+    m.mark((0, 0), VISITED)
+    for label in [(0, 0), (1, 0)]:                   # known, and new to the map
+        with pytest.raises(ValueError, match="unknown vertex state"):
+            m.mark(label, bad)
+        with pytest.raises(ValueError, match="unknown vertex state"):
+            m.merge([((2, 0), OPEN), (label, bad)])
+    assert m.get((1, 0)) == 0
+
+
+def test_merge_counts_what_it_raised_and_keeps_the_counts():
+    m = RobotMap()
+    assert m.merge([((0, 0), OPEN), ((1, 0), OPEN), ((0, 0), BLOCKED)]) == 2
+    assert (m.open_count, m.visited_count) == (2, 0)
+    assert m.merge([((0, 0), VISITED), ((1, 0), OPEN), ((2, 0), BLOCKED)]) == 2
+    assert (m.open_count, m.visited_count) == (1, 1)
+    assert [lb for lb, _ in m.log] == [(0, 0), (1, 0), (0, 0), (2, 0)]
 
 
 def test_states_never_go_down():

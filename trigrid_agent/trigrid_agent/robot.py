@@ -329,21 +329,20 @@ class Robot:
             self.rejected_entries += sum(map(len, (m.map, m.visits, m.edges, m.finds)))
             return decoded
         if len(m.map):
-            decoded.entries = list(zip(self._mapped(relabel, m.map.labels), m.map.state,
-                                       strict=True))
+            decoded.entries = self._values(relabel, m.map.labels, m.map.state)
             ledger.learn(decoded.entries)
         if m.target is not None:
             decoded.target = self._mapped(relabel, (m.target,))[0]
         if len(m.visits):
-            decoded.visits = self._values(relabel, m.visits)
+            decoded.visits = self._values(relabel, m.visits.labels, m.visits.value)
             ledger.visits.learn(decoded.visits)
         if len(m.edges):
-            decoded.edges = self._values(relabel, m.edges)
+            decoded.edges = self._values(relabel, m.edges.labels, m.edges.value)
             if not relabel.identity:
                 decoded.edges = [(lb, 1 + relabel.mask(v - 1)) for lb, v in decoded.edges]
             ledger.edges.learn(decoded.edges)
         if len(m.finds):
-            decoded.finds = self._values(relabel, m.finds)
+            decoded.finds = self._values(relabel, m.finds.labels, m.finds.value)
             ledger.finds.learn(decoded.finds)
         return decoded
 
@@ -352,8 +351,13 @@ class Robot:
         """Grids of one origin are one lattice up to rounding; this much is rounding."""
         return self.params.consensus_tolerance * 100
 
-    def _values(self, relabel: LabelMap, fragment: ValueFragment) -> list[tuple[Label, int]]:
-        return list(zip(self._mapped(relabel, fragment.labels), fragment.value, strict=True))
+    def _values(self, relabel: LabelMap, labels: tuple[Label, ...],
+                values: tuple[int, ...]) -> list[tuple[Label, int]]:
+        """A fragment's (label, value) pairs at our labels, as the objects this robot already
+        holds for them (one pass: a large team's fragments run to hundreds of entries)."""
+        own = self._labels.setdefault
+        ours = labels if relabel.identity else map(relabel, labels)
+        return [(own(lb, lb), v) for lb, v in zip(ours, values, strict=True)]
 
     def _mapped(self, relabel: LabelMap, labels: tuple[Label, ...]) -> list[Label]:
         """The sender's labels as ours, as the objects this robot already holds for them."""

@@ -41,7 +41,16 @@ class Raises:
         return True
 
     def merge(self, entries: Iterable[tuple[Label, int]]) -> int:
-        return sum(self.mark(label, value) for label, value in entries)
+        """mark() for each entry, in one loop: a robot of a large team takes in hundreds of
+        entries a step, nearly all of which it already holds."""
+        states, log = self.states, self.log
+        get, raised = states.get, 0
+        for label, value in entries:
+            if value > get(label, 0):
+                states[label] = value
+                log.append((label, value))
+                raised += 1
+        return raised
 
 
 @dataclass
@@ -61,6 +70,28 @@ class RobotMap(Raises):
         self.open_count += (state == OPEN) - (old == OPEN)
         self.visited_count += state == VISITED
         return True
+
+    def merge(self, entries: Iterable[tuple[Label, int]]) -> int:
+        """mark() for each entry, in one loop (see Raises.merge), unknown states refused."""
+        states, log = self.states, self.log
+        get, raised = states.get, 0
+        for label, state in entries:
+            old = get(label, 0)
+            if state <= old:
+                if state < BLOCKED:
+                    raise ValueError(f"unknown vertex state {state}")
+                continue
+            if state > VISITED:
+                raise ValueError(f"unknown vertex state {state}")
+            states[label] = state
+            log.append((label, state))
+            raised += 1
+            if state == OPEN:
+                self.open_count += 1
+            else:
+                self.open_count -= old == OPEN
+                self.visited_count += state == VISITED
+        return raised
 
     def has_unvisited(self) -> bool:
         return self.open_count > 0
@@ -105,9 +136,11 @@ class Ledger:
         self.pending.pop(seq, None)
 
     def learn(self, entries: Iterable[tuple[Label, int]]) -> None:
+        known = self.known
+        get = known.get
         for label, state in entries:
-            if state > self.known.get(label, 0):
-                self.known[label] = state
+            if state > get(label, 0):
+                known[label] = state
 
 
 @dataclass

@@ -64,6 +64,9 @@ def _bfs(
             queue.append(lb)
     depth = -1 if limit is None else limit
     pop, push = queue.popleft, queue.append
+    # with nearest_of: how many queued vertices are that source's; at none, nothing more
+    # can fall to it (a vertex goes to its parent's source), so the search may end
+    ours = sum(owner[lb] == nearest_of for lb in queue)
     while queue:
         u = pop()
         du = dist[u] + 1
@@ -71,6 +74,8 @@ def _bfs(
             break                                  # the queue is in order of distance
         ua, ub = u
         ou = owner[u]
+        if ou == nearest_of:
+            ours -= 1
         cu = cut.get(u)
         for da, db in offsets:
             w = (ua + da, ub + db)
@@ -94,6 +99,10 @@ def _bfs(
                 if ou == nearest_of and depth < 0:
                     depth = du                     # the rest of this level, then stop
             push(w)
+            if ou == nearest_of:
+                ours += 1
+        if not ours and nearest_of is not None and depth < 0:
+            break                                  # none of ours left: none will be found
     return dist, parent, owner, found
 
 
@@ -151,7 +160,8 @@ def territory(
     """What falls to us (id `me`, at `start`) when every vertex goes to the nearest robot,
     ties to the lower id: one breadth-first search from us and every (id, vertex) peer at
     once. Returns (distance, parent, our nearest OPEN vertices in the order found: every one
-    at the least distance, where the search stops; none if nothing falls to us). For them,
+    at the least distance, where the search stops; none if nothing falls to us, found as soon
+    as none of the queue is ours, so the distances then cover only part of the map). For them,
     these are what a search from us alone with the same offsets gives: each level of the
     queue is in id order, and a shortest path to a vertex that is ours crosses only vertices
     that are ours, so one search does the work of two."""
