@@ -114,24 +114,26 @@ class Grid:
         return best
 
     def snap(self, xs: Iterable[float], ys: Iterable[float], tol: float) -> list[Label | None]:
-        """For each point, the label of the vertex within `tol` sides of it, else None.
+        """For each point, the label of the vertex within `tol` sides of it, else None."""
+        if not tol < 0.4:
+            raise ValueError(f"snap tolerance must be below 0.4 sides, got {tol}")
+        return [self.snap_point(x, y, tol) for x, y in zip(xs, ys, strict=True)]
+
+    def snap_point(self, x: float, y: float, tol: float) -> Label | None:
+        """The label of the vertex within `tol` sides of (x, y), else None.
 
         With tol < 0.4 that vertex, if any, is the rounded corner of label()'s fast path, so
-        this is label() plus a distance check, in one loop for a whole map fragment.
+        this is label() plus a distance check (the world asks it for every robot and step).
         """
         if not tol < 0.4:
             raise ValueError(f"snap tolerance must be below 0.4 sides, got {tol}")
         ax, ay, bx, by = self._basis
         qx, qy = self.qx, self.qy
         det = ax * by - ay * bx
-        lim = tol * self.side
-        out: list[Label | None] = []
-        for x, y in zip(xs, ys, strict=True):
-            dx, dy = x - qx, y - qy
-            a, b = round((dx * by - dy * bx) / det), round((ax * dy - ay * dx) / det)
-            vx, vy = qx + a * ax + b * bx, qy + a * ay + b * by
-            out.append((a, b) if math.hypot(vx - x, vy - y) <= lim else None)
-        return out
+        dx, dy = x - qx, y - qy
+        a, b = round((dx * by - dy * bx) / det), round((ax * dy - ay * dx) / det)
+        vx, vy = qx + a * ax + b * bx, qy + a * ay + b * by
+        return (a, b) if math.hypot(vx - x, vy - y) <= tol * self.side else None
 
     def nearest(self, p: Point) -> Point:
         return self.vertex(self.label(p))

@@ -86,8 +86,11 @@ class RobotParams:
             raise ValueError("targets are for a search: a patrol never stops")
 
 
+NO_MAP, NO_VALUES = MapFragment(), ValueFragment()  # immutable: one of each for every message
+
+
 def _fragment(values: dict[Label, int]) -> ValueFragment:
-    return ValueFragment(tuple(values), tuple(values.values())) if values else ValueFragment()
+    return ValueFragment(tuple(values), tuple(values.values())) if values else NO_VALUES
 
 
 @dataclass
@@ -222,11 +225,13 @@ class Robot:
         if self.params.targets and len(self.finds.states) >= self.params.targets:
             self.stopped = True  # the team's "predetermined objects" are all found
             return pos
-        if grid.offset_from_vertex(pos) > ON_VERTEX * grid.side:
+        lb = grid.label(pos)
+        vx, vy = grid.vertex(lb)
+        if math.hypot(vx - pos[0], vy - pos[1]) > ON_VERTEX * grid.side:
             # Not on a vertex (a stage-1 move was refused): get onto the grid first.
             self.stopped = False
             return self._nearest_free_vertex(obs, pos, yield_to_lower=False)
-        here = self._labels.setdefault(lb := grid.label(pos), lb)
+        here = self._labels.setdefault(lb, lb)
         self.robot_map.mark(here, VISITED)
         if self.policy.uses_visits:
             self.visits.mark(here, obs.step)
@@ -391,8 +396,7 @@ class Robot:
         for peer in sorted(links):
             link = links[peer]
             ledger = self._ledger(peer)
-            fragment, visits, edges, finds = (MapFragment(), ValueFragment(), ValueFragment(),
-                                              ValueFragment())
+            fragment, visits, edges, finds = NO_MAP, NO_VALUES, NO_VALUES, NO_VALUES
             if self._shares_with(ledger):
                 # an ack is back 2 + 2 * delay steps after the message went out
                 patience = 2 + 2 * self.params.max_delay

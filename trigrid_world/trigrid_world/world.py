@@ -9,6 +9,7 @@ same order, which is why they produce the same run.
 
 from __future__ import annotations
 
+import functools
 import heapq
 import math
 from collections import deque
@@ -145,7 +146,7 @@ def random_starts(wmap: WorldMap, n: int, rng: np.random.Generator) -> list[XY]:
 def standing_on(ref: Grid, p: XY) -> Label | None:
     """The vertex of grid `ref` a robot at p stands on (within COVER_TOL sides), if any: what
     counts as a visit, for the world's score and for anyone replaying a recorded run."""
-    return ref.snap((p[0],), (p[1],), COVER_TOL)[0]
+    return ref.snap_point(p[0], p[1], COVER_TOL)
 
 
 def segment_in_w(free: shapely.Geometry, p: XY, q: XY) -> bool:
@@ -303,10 +304,10 @@ class World:
         self.end_reason = ""
 
     # ---------------------------------------------------------- what robots get
-    @property
+    @functools.cached_property
     def sensing_reach(self) -> float:
         """How far a robot senses, and so how far it may move: rs, but always its six
-        neighbours (a side), with SLACK sides for rounding."""
+        neighbours (a side), with SLACK sides for rounding (read for every robot and step)."""
         return max(self.wmap.sensing_range, self.wmap.side) + SLACK * self.wmap.side
 
     def _world_grid(self, i: int) -> Grid | None:
@@ -402,14 +403,14 @@ class World:
         if turn is None or turn[0] != grid_key:
             k = round((g.theta - ref.theta) / (math.pi / 3)) % 6
             turn = self._turns[i] = (grid_key, k if same_lattice(ref, g, SHARED_TOL) else None)
-        lb = ref.snap((p[0],), (p[1],), SHARED_TOL)[0]
+        lb = ref.snap_point(p[0], p[1], SHARED_TOL)
         return None if turn[1] is None or lb is None else (lb, turn[1])
 
     def _labels_near(self, g: Grid, p: XY, reach: float) -> list[Label]:
         """g.labels_within(p, reach), in its order; from a robot on a vertex, the vertex's
         label plus the offsets within reach of a vertex (the same for every vertex of a
         basis: reach has a margin of SLACK sides, far more than any rounding)."""
-        here = g.snap((p[0],), (p[1],), SHARED_TOL)[0]
+        here = g.snap_point(p[0], p[1], SHARED_TOL)
         if here is None:
             return list(g.labels_within(p, reach))
         key = (g.theta, g.side, reach)

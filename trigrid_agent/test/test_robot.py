@@ -1,0 +1,25 @@
+"""One robot's step, as the world drives it."""
+
+from __future__ import annotations
+
+import pytest
+
+from trigrid_agent.grid import Grid
+from trigrid_agent.messages import SEARCH, VISITED, Observation, SensedVertex
+from trigrid_agent.robot import Robot, RobotParams
+
+STEP = 5
+
+
+def test_a_search_robot_off_its_grid_gets_back_onto_it_before_it_searches():
+    """A robot whose stage-1 move was refused stands between vertices: it first steps to the
+    nearest free vertex it senses, and counts nothing as visited meanwhile."""
+    r = Robot(1, RobotParams(team_size=1), seed=0)
+    r.stage, r.origin, r.grid = SEARCH, 1, Grid(0.0, 0.0, 0.0, 1.0)
+    sensed = tuple(SensedVertex(a, b, True, True) for a, b in [(0, 0), (1, 0), (0, 1)])
+    for off, want in [(0.3, (0.0, 0.0)), (0.6, (1.0, 0.0))]:
+        reply = r.step(Observation(STEP, 1, off, 0.0, False, sensed=sensed), [])
+        assert (reply.status.x, reply.status.y) == pytest.approx(want)
+        assert r.robot_map.states == {} and not reply.status.stopped
+    reply = r.step(Observation(STEP + 1, 1, 1e-6, 0.0, True, sensed=sensed), [])
+    assert r.robot_map.get((0, 0)) == VISITED          # on the vertex: the search goes on
