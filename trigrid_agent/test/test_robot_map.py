@@ -27,7 +27,7 @@ def test_merge_is_a_per_vertex_maximum_in_any_order():
         assert r.states == want
 
 
-@pytest.mark.parametrize("bad", [0, 4, -1])
+@pytest.mark.parametrize("bad", [0, 4, -1, 2.5])
 def test_unknown_states_are_refused_whether_or_not_they_would_raise_the_vertex(bad):
     m = RobotMap()
     m.mark((0, 0), VISITED)

@@ -115,25 +115,29 @@ class Grid:
 
     def snap(self, xs: Iterable[float], ys: Iterable[float], tol: float) -> list[Label | None]:
         """For each point, the label of the vertex within `tol` sides of it, else None."""
-        if not tol < 0.4:
-            raise ValueError(f"snap tolerance must be below 0.4 sides, got {tol}")
-        return [self.snap_point(x, y, tol) for x, y in zip(xs, ys, strict=True)]
+        lim = self._snap_limit(tol)
+        return [self._snapped(x, y, lim) for x, y in zip(xs, ys, strict=True)]
 
     def snap_point(self, x: float, y: float, tol: float) -> Label | None:
-        """The label of the vertex within `tol` sides of (x, y), else None.
+        """snap() for one point, without the lists (the world asks it for every robot and
+        step)."""
+        return self._snapped(x, y, self._snap_limit(tol))
 
-        With tol < 0.4 that vertex, if any, is the rounded corner of label()'s fast path, so
-        this is label() plus a distance check (the world asks it for every robot and step).
-        """
+    def _snap_limit(self, tol: float) -> float:
         if not tol < 0.4:
             raise ValueError(f"snap tolerance must be below 0.4 sides, got {tol}")
+        return tol * self.side
+
+    def _snapped(self, x: float, y: float, lim: float) -> Label | None:
+        """With tol < 0.4 the vertex within `lim`, if any, is the rounded corner of label()'s
+        fast path, so this is label() plus a distance check."""
         ax, ay, bx, by = self._basis
         qx, qy = self.qx, self.qy
         det = ax * by - ay * bx
         dx, dy = x - qx, y - qy
         a, b = round((dx * by - dy * bx) / det), round((ax * dy - ay * dx) / det)
         vx, vy = qx + a * ax + b * bx, qy + a * ay + b * by
-        return (a, b) if math.hypot(vx - x, vy - y) <= tol * self.side else None
+        return (a, b) if math.hypot(vx - x, vy - y) <= lim else None
 
     def nearest(self, p: Point) -> Point:
         return self.vertex(self.label(p))

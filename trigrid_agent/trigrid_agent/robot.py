@@ -226,8 +226,7 @@ class Robot:
             self.stopped = True  # the team's "predetermined objects" are all found
             return pos
         lb = grid.label(pos)
-        vx, vy = grid.vertex(lb)
-        if math.hypot(vx - pos[0], vy - pos[1]) > ON_VERTEX * grid.side:
+        if math.dist(grid.vertex(lb), pos) > ON_VERTEX * grid.side:  # offset_from_vertex
             # Not on a vertex (a stage-1 move was refused): get onto the grid first.
             self.stopped = False
             return self._nearest_free_vertex(obs, pos, yield_to_lower=False)
@@ -358,11 +357,8 @@ class Robot:
 
     def _values(self, relabel: LabelMap, labels: tuple[Label, ...],
                 values: tuple[int, ...]) -> list[tuple[Label, int]]:
-        """A fragment's (label, value) pairs at our labels, as the objects this robot already
-        holds for them (one pass: a large team's fragments run to hundreds of entries)."""
-        own = self._labels.setdefault
-        ours = labels if relabel.identity else map(relabel, labels)
-        return [(own(lb, lb), v) for lb, v in zip(ours, values, strict=True)]
+        """A fragment's (label, value) pairs at our labels."""
+        return list(zip(self._mapped(relabel, labels), values, strict=True))
 
     def _mapped(self, relabel: LabelMap, labels: tuple[Label, ...]) -> list[Label]:
         """The sender's labels as ours, as the objects this robot already holds for them."""

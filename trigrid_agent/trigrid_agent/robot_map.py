@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from .grid import Label, LabelMap
 from .messages import BLOCKED, OPEN, VISITED
 
-STATES = (BLOCKED, OPEN, VISITED)
+STATES = frozenset((BLOCKED, OPEN, VISITED))
 
 
 @dataclass
@@ -34,15 +34,11 @@ class Raises:
 
     def mark(self, label: Label, value: int) -> bool:
         """Raise a vertex to `value`; False when it already held as much."""
-        if value <= self.states.get(label, 0):
-            return False
-        self.states[label] = value
-        self.log.append((label, value))
-        return True
+        return self.merge(((label, value),)) > 0
 
     def merge(self, entries: Iterable[tuple[Label, int]]) -> int:
-        """mark() for each entry, in one loop: a robot of a large team takes in hundreds of
-        entries a step, nearly all of which it already holds."""
+        """Raise each entry's vertex to its value, in one loop (a robot of a large team takes
+        in hundreds of entries a step, nearly all of which it already holds): how many rose."""
         states, log = self.states, self.log
         get, raised = states.get, 0
         for label, value in entries:
@@ -58,39 +54,21 @@ class RobotMap(Raises):
     open_count: int = 0
     visited_count: int = 0
 
-    def mark(self, label: Label, state: int) -> bool:
-        """Raise a vertex to `state`; False when it already knew as much."""
-        if state not in STATES:
-            raise ValueError(f"unknown vertex state {state}")
-        old = self.states.get(label, 0)
-        if state <= old:
-            return False
-        self.states[label] = state
-        self.log.append((label, state))
-        self.open_count += (state == OPEN) - (old == OPEN)
-        self.visited_count += state == VISITED
-        return True
-
     def merge(self, entries: Iterable[tuple[Label, int]]) -> int:
-        """mark() for each entry, in one loop (see Raises.merge), unknown states refused."""
+        """Raises.merge, keeping the counts; an unknown state is refused, raise or not."""
         states, log = self.states, self.log
         get, raised = states.get, 0
         for label, state in entries:
+            if state not in STATES:
+                raise ValueError(f"unknown vertex state {state}")
             old = get(label, 0)
             if state <= old:
-                if state < BLOCKED:
-                    raise ValueError(f"unknown vertex state {state}")
                 continue
-            if state > VISITED:
-                raise ValueError(f"unknown vertex state {state}")
             states[label] = state
             log.append((label, state))
             raised += 1
-            if state == OPEN:
-                self.open_count += 1
-            else:
-                self.open_count -= old == OPEN
-                self.visited_count += state == VISITED
+            self.open_count += (state == OPEN) - (old == OPEN)
+            self.visited_count += state == VISITED
         return raised
 
     def has_unvisited(self) -> bool:
