@@ -15,10 +15,12 @@
           <address>127.0.0.1</address>
         </interfaceWhiteList>
         <!-- Discovery on localhost probes this many participant ids per domain: one per
-             process, so a run can have well over the default 32 robots. It must stay below
-             120: a domain owns 250 ports, two per participant id, and a larger range would
-             reach into the next domain's ports and let two runs discover each other. -->
-        <maxInitialPeersRange>100</maxInitialPeersRange>
+             process, so a run can have well over the default 32 robots. 120 is the most: a
+             domain owns 250 ports, two per participant id from the tenth, and a larger range
+             would reach into the next domain's ports and let two runs discover each other.
+             A participant whose id is out of the range is never announced to: at 100 robot
+             processes the world, started last, took id 100 while the range was 100. -->
+        <maxInitialPeersRange>120</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="trigrid_loopback" is_default_profile="true">

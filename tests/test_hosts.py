@@ -19,9 +19,12 @@ from pathlib import Path
 
 import pytest
 
-from conftest import TRIGRID
+from conftest import ROOT, TRIGRID
+from trigrid_tools import cli
 from trigrid_tools.bagfile import read
 from trigrid_world import engine
+from trigrid_world.errors import UsageError
+from trigrid_world.hosts import MAX_PARTICIPANTS, PROFILE
 from trigrid_world.launcher import private_domain, processes_with, ros_env
 from trigrid_world.params import RunParams
 
@@ -251,6 +254,39 @@ def test_bad_hosting_options_are_one_line_exit_2(tmp_path, args):
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert r.stderr.startswith("trigrid: ") and not out.exists()
+
+
+@pytest.mark.parametrize("args, participants", [
+    (["--robots", "119"], 120), (["--robots", "120"], 121),
+    (["--robots", "118", "--discovery-server"], 120),
+    (["--robots", "119", "--discovery-server"], 121),
+    (["--robots", "238", "--robots-per-process", "2"], 120),
+    (["--robots", "240", "--robots-per-process", "2"], 121),
+    (["--robots", "122", "--elsewhere", "1-3"], 120),
+    (["--robots", "500", "--engine", "direct"], 0), (["--robots", "500", "--in-process"], 0),
+])
+def test_a_run_is_refused_when_one_host_would_have_more_participants_than_discovery_reaches(
+        args, participants):
+    """Discovery on one host reaches participant ids 0..119 of a domain (the profiles'
+    maxInitialPeersRange): a run is refused before anything starts when it would have more
+    processes here (robot processes, the world, a discovery server), not above."""
+    ns = cli.build_parser().parse_args(["run", *args])
+    if participants > MAX_PARTICIPANTS:
+        with pytest.raises(UsageError, match="--robots-per-process"):
+            cli.hosting_from_args(ns, ns.robots)
+    else:
+        cli.hosting_from_args(ns, ns.robots)
+    for text in ((ROOT / "config" / "fastdds_loopback.xml").read_text(), PROFILE):
+        assert f"<maxInitialPeersRange>{MAX_PARTICIPANTS}</maxInitialPeersRange>" in text
+
+
+def test_trigrid_agent_refuses_more_robot_processes_than_discovery_reaches(tmp_path):
+    pf = tmp_path / "params.yaml"
+    pf.write_text("/world:\n  ros__parameters:\n    robots: 200\n")
+    r = subprocess.run([str(TRIGRID), "agent", "--params-file", str(pf), "--ids", "1-121",
+                        "--domain", "3"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "121 DDS participants" in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
 
 
 @pytest.mark.parametrize("args, says", [

@@ -25,6 +25,7 @@ from trigrid_world.errors import EXIT_USAGE, RunError, UsageError
 from trigrid_world.hosts import (
     Hosting,
     check_domain,
+    check_participants,
     host_env,
     parse_dds,
     parse_ids,
@@ -34,7 +35,12 @@ from trigrid_world.hosts import (
 from trigrid_world.mapfile import MapError, embedded_maps
 from trigrid_world.params import RunParams
 from trigrid_world.progress import ProgressLine
-from trigrid_world.runners import run_direct, run_in_process, run_processes
+from trigrid_world.runners import (
+    process_groups,
+    run_direct,
+    run_in_process,
+    run_processes,
+)
 
 from .sweep import SWEEP_MODES
 
@@ -237,9 +243,15 @@ def hosting_from_args(args: argparse.Namespace, robots: int) -> Hosting:
                          "not with --dds-address")
     if args.namespaces and args.engine == "direct":
         raise UsageError("--namespaces is for ROS nodes (not --engine direct)")
-    return Hosting(parse_namespaces(args.namespaces, robots), elsewhere or frozenset(),
-                   domain, address, peers, args.ready_timeout or 120.0, remaps,
-                   args.discovery_server, per or 1, services)
+    hosting = Hosting(parse_namespaces(args.namespaces, robots), elsewhere or frozenset(),
+                      domain, address, peers, args.ready_timeout or 120.0, remaps,
+                      args.discovery_server, per or 1, services)
+    if args.engine != "direct" and not args.in_process:
+        groups = len(process_groups(robots, hosting))
+        check_participants(groups + 1 + bool(args.discovery_server),
+                           f"{groups} robot processes, the world"
+                           + (" and the discovery server" if args.discovery_server else ""))
+    return hosting
 
 
 def cmd_agent(args: argparse.Namespace) -> int:
@@ -271,6 +283,7 @@ def cmd_agent(args: argparse.Namespace) -> int:
     if domain is None:
         raise UsageError("--domain N is required: the ROS_DOMAIN_ID the run printed")
     address, peers = parse_dds(args.dds_address, args.dds_peers, domain)
+    check_participants(len(ids), f"{len(ids)} robot processes")
     services = Hosting(parameter_services=SERVICES[args.parameter_services]).robot_services(
         len(ids))
     with tempfile.TemporaryDirectory(prefix="trigrid-agent-") as tmp:

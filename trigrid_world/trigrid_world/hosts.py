@@ -33,7 +33,7 @@ PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
         <interfaceWhiteList>
           <address>{address}</address>
         </interfaceWhiteList>
-        <maxInitialPeersRange>100</maxInitialPeersRange>
+        <maxInitialPeersRange>120</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="trigrid_host" is_default_profile="true">
@@ -50,6 +50,18 @@ PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 
 
 SERVICES_UP_TO = 24  # robot processes whose nodes keep their parameter services by default
+# DDS participants one host can hold in one domain: discovery sends its announcements to the
+# ports of participant ids 0..MAX_PARTICIPANTS - 1 (maxInitialPeersRange in both profiles),
+# and a domain has ports for no more. A participant beyond is never announced to.
+MAX_PARTICIPANTS = 120
+
+
+def check_participants(processes: int, what: str) -> None:
+    """Refuse a host's share of a run that has more DDS participants than discovery reaches."""
+    if processes > MAX_PARTICIPANTS:
+        raise UsageError(f"{what} would be {processes} DDS participants on this host, and "
+                         f"discovery reaches {MAX_PARTICIPANTS} a domain: host several robots "
+                         "in each process (--robots-per-process K)")
 
 
 @dataclass(frozen=True)
