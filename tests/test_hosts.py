@@ -280,13 +280,20 @@ def test_a_run_is_refused_when_one_host_would_have_more_participants_than_discov
         assert f"<maxInitialPeersRange>{MAX_PARTICIPANTS}</maxInitialPeersRange>" in text
 
 
-def test_trigrid_agent_refuses_more_robot_processes_than_discovery_reaches(tmp_path):
+def test_trigrid_agent_refuses_more_robot_processes_than_discovery_reaches(
+        tmp_path, monkeypatch, capsys):
+    """In-process, with no process allowed to start: a regression must not leave 121
+    robots behind."""
+    def no_process(*args, **kwargs):
+        raise AssertionError("trigrid agent started a robot process")
+
+    monkeypatch.setattr(subprocess, "Popen", no_process)
     pf = tmp_path / "params.yaml"
     pf.write_text("/world:\n  ros__parameters:\n    robots: 200\n")
-    r = subprocess.run([str(TRIGRID), "agent", "--params-file", str(pf), "--ids", "1-121",
-                        "--domain", "3"], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 2 and "121 DDS participants" in r.stderr, r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1
+    code = cli.main(["agent", "--params-file", str(pf), "--ids", "1-121", "--domain", "3"])
+    err = capsys.readouterr().err
+    assert code == 2 and "121 DDS participants" in err, err
+    assert len(err.strip().splitlines()) == 1
 
 
 @pytest.mark.parametrize("args, says", [
