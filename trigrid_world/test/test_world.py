@@ -186,3 +186,61 @@ def test_labels_near_a_vertex_are_labels_within_in_the_same_order():
         assert w._labels_near(g, p, reach) == list(g.labels_within(p, reach))
         off = (p[0] + 0.3 * g.side, p[1])
         assert w._labels_near(g, off, reach) == list(g.labels_within(off, reach))
+
+
+WALLS = """name: walls
+boundary: [[0,0],[12,0],[12,9],[0,9]]
+obstacles:
+  - [[4,4],[6,4],[6,6],[4,6]]
+  - [[8,0.5],[8.1,0.5],[8.1,9],[8,9]]
+  - [[1,6],[3,6],[3,6.1],[1,6.1]]
+grid: {side: 1.0}
+robots: {sensing_range: 1.0, comm_range: 2.0}
+"""
+
+
+def _distances_edge_by_edge(wmap, ref, robots):
+    """T^ and its distances the plain way: one shapely check a vertex and an edge."""
+    from collections import deque
+
+    from shapely.geometry import LineString, Point
+
+    from trigrid_agent.grid import neighbours
+    from trigrid_world.world import standing_on
+
+    free = wmap.free
+    roots = [lb for lb in (standing_on(ref, p) for p in robots)
+             if lb is not None and free.covers(Point(ref.vertex(lb)))]
+    seen = dict.fromkeys(roots, 0)
+    queue = deque(seen)
+    while queue:
+        u = queue.popleft()
+        for w in neighbours(u):
+            if w not in seen and free.covers(Point(ref.vertex(w))) and free.covers(
+                    LineString([ref.vertex(u), ref.vertex(w)])):
+                seen[w] = seen[u] + 1
+                queue.append(w)
+    return seen
+
+
+def test_t_hat_by_levels_equals_t_hat_edge_by_edge():
+    """vertex_distances checks a level's vertices and edges in one shapely call each; the
+    set and every distance are those of a search that checks one edge at a time, across
+    walls thinner than a side, a gap under one, off-grid robots and robots off W."""
+    from trigrid_world.world import vertex_distances
+
+    wmap = parse(WALLS)
+    rng = np.random.default_rng(7)
+    sizes = []
+    for _ in range(12):
+        ref = Grid(float(rng.uniform(0, math.pi)), float(rng.uniform(0, 1)),
+                   float(rng.uniform(0, 1)), 1.0)
+        robots = [ref.vertex(ref.label(p)) for p in random_starts(wmap, 4, rng)]
+        inside = ref.vertex(ref.label((5.0, 5.0)))        # a vertex in the square obstacle
+        beyond = ref.vertex(ref.label((9.5, 4.0)))        # past the thin wall
+        robots += [(2.3, 2.7), inside, beyond]             # and one off the grid
+        want = _distances_edge_by_edge(wmap, ref, robots)
+        assert vertex_distances(wmap, ref, robots) == want
+        sizes.append(len(want))
+    assert max(sizes) > 60 and min(sizes) < max(sizes)   # the wall cut some teams off
+    assert vertex_distances(wmap, ref, [inside]) == {}
