@@ -244,3 +244,24 @@ def test_t_hat_by_levels_equals_t_hat_edge_by_edge():
         sizes.append(len(want))
     assert max(sizes) > 60 and min(sizes) < max(sizes)   # the wall cut some teams off
     assert vertex_distances(wmap, ref, [inside]) == {}
+
+
+def test_sensing_ahead_for_the_team_gives_each_robot_what_it_senses_alone():
+    """engine.step senses, in one shapely call, what no cache holds for any robot: every
+    observation of every step is that of a world that senses robot by robot (stage 1,
+    stage 2 on new ground, robots sharing vertices), and the batches were used."""
+    from trigrid_world import engine
+    from trigrid_world.params import RunParams
+
+    params = RunParams(map="office", robots=8, seed=3, policy="split", max_steps=250)
+    ahead, team = engine.build(params)
+    alone, team_alone = engine.build(params)
+    alone.sense_ahead = lambda ids: None                 # this world senses robot by robot
+    batches = []
+    many = ahead._sense_world_many
+    ahead._sense_world_many = lambda where: batches.append(len(where)) or many(where)
+    while not ahead.done:
+        got, want = engine.step(ahead, team), engine.step(alone, team_alone)
+        assert got.observations == want.observations
+    assert alone.done and ahead.positions == alone.positions
+    assert ahead.vertices and sum(b > 1 for b in batches) > 50

@@ -47,6 +47,7 @@ def through_stage1(params: RunParams) -> tuple[World, dict[int, Robot]]:
 
 def step(world: World, robots: dict[int, Robot]) -> Exchange:
     live = sorted(world.live)
+    world.sense_ahead(live)
     obs = {i: world.observation(i) for i in live}
     inboxes = {i: world.inbox(i) for i in live}
     replies = {i: robots[i].step(obs[i], inboxes[i]) for i in live}

@@ -307,6 +307,8 @@ class World:
         # what each robot sensed this step, in the world frame: its move is to one of them,
         # and sensing already checked that segment against W
         self._sensed_now: dict[int, tuple[XY, tuple[tuple[float, float, bool, bool], ...]]] = {}
+        # sensing done ahead for this step's observations, by the key sense() files it under
+        self._ahead: dict[tuple[float, float, float, float, float], tuple] = {}
         self.done = False
         self.end_reason = ""
 
@@ -384,15 +386,45 @@ class World:
                 seen.clear()
             shared = self._shared_key(i, g, p)
             if shared is None:
-                world = self._sense_world(g, p)
+                world = self._sensed_ahead(key, g, p)
             elif (world := self._sensed_shared.get(shared)) is None:
                 if len(self._sensed_shared) >= SHARED_CACHE:
                     self._sensed_shared.clear()
-                world = self._sensed_shared[shared] = self._sense_world(g, p)
+                world = self._sensed_shared[shared] = self._sensed_ahead(key, g, p)
             seen[key] = (tuple(_labelled(g, world)), world)
         local, world = seen[key]
         self._sensed_now[i] = (p, world)
         return list(local)
+
+    def _sensed_ahead(self, key: tuple, g: Grid, p: XY) -> tuple:
+        got = self._ahead.pop(key, None)
+        return self._sense_world(g, p) if got is None else got
+
+    def sense_ahead(self, ids: list[int]) -> None:
+        """Sense, for robots `ids`, what sense() will find in none of its caches, in one
+        shapely call for all of them: on a large map most of a step's sensing is new ground,
+        and a call per robot costs more in shapely's and numpy's overhead than in checks."""
+        todo: dict[tuple, tuple[Grid, XY]] = {}
+        shared_todo: set[tuple[Label, int]] = set()
+        for i in ids:
+            g = self._world_grid(i)
+            if g is None:
+                continue
+            p = self.positions[i]
+            key = (g.theta, g.qx, g.qy, p[0], p[1])
+            grid_key, seen = self._sensed.get(i, (None, {}))
+            if grid_key == key[:3] and key in seen:
+                continue
+            shared = self._shared_key(i, g, p)
+            if shared is not None:
+                if shared in self._sensed_shared or shared in shared_todo:
+                    continue
+                shared_todo.add(shared)
+            todo.setdefault(key, (g, p))
+        self._ahead = {}
+        if len(todo) > 1:
+            self._ahead = dict(zip(todo, self._sense_world_many(list(todo.values())),
+                                   strict=True))
 
     def _sense_fresh(self, g: Grid, p: XY) -> list[SensedVertex]:
         """Sensing with no cache, shared or own: what the tests hold the caches to."""
@@ -432,17 +464,28 @@ class World:
     def _sense_world(self, g: Grid, p: XY) -> tuple[tuple[float, float, bool, bool], ...]:
         """The vertices of g within rs of p (world frame), each free or not and reachable
         from p along a straight segment in W or not: shapely's part of sensing."""
+        return self._sense_world_many([(g, p)])[0]
+
+    def _sense_world_many(self, where: list[tuple[Grid, XY]]
+                          ) -> list[tuple[tuple[float, float, bool, bool], ...]]:
+        """_sense_world of several (grid, position) pairs, in one shapely call per check."""
         reach = self.sensing_reach
-        labels = self._labels_near(g, p, reach)
-        if not labels:
-            return ()
-        pts = np.array([g.vertex(lb) for lb in labels])
+        labels = [self._labels_near(g, p, reach) for g, p in where]
+        pts = np.array([g.vertex(lb) for (g, _), lbs in zip(where, labels, strict=True)
+                        for lb in lbs]).reshape(-1, 2)
+        origin = np.array([p for (_, p), lbs in zip(where, labels, strict=True)
+                           for _ in lbs]).reshape(-1, 2)
         free = shapely.covers(self.wmap.free, shapely.points(pts))
-        segs = shapely.linestrings(np.stack([np.broadcast_to(p, pts.shape), pts], axis=1))
-        same = np.hypot(pts[:, 0] - p[0], pts[:, 1] - p[1]) < 1e-12
+        segs = shapely.linestrings(np.stack([origin, pts], axis=1))
+        same = np.hypot(pts[:, 0] - origin[:, 0], pts[:, 1] - origin[:, 1]) < 1e-12
         reachable = free & (same | shapely.covers(self.wmap.free, segs))
-        return tuple((v[0], v[1], bool(fr), bool(rc)) for v, fr, rc in
-                     zip(pts.tolist(), free.tolist(), reachable.tolist(), strict=True))
+        rows = [(v[0], v[1], bool(fr), bool(rc)) for v, fr, rc in
+                zip(pts.tolist(), free.tolist(), reachable.tolist(), strict=True)]
+        out, at = [], 0
+        for lbs in labels:
+            out.append(tuple(rows[at:at + len(lbs)]))
+            at += len(lbs)
+        return out
 
     def _targets_near(self, i: int) -> list[int]:
         """The targets robot i detects: it is in stage 2 and they are within rs."""

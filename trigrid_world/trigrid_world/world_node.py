@@ -236,6 +236,7 @@ class WorldNode(Node):
                 self.world.rejoin(i)
                 self._rejoining.discard(i)
         self._step_started = time.monotonic()
+        self.world.sense_ahead(sorted(self.world.live))
         for i in sorted(self.world.live):
             obs = convert.observation_to_msg(self.world.observation(i), self._inbox(i))
             self._send(topics.observation(i, self.ns[i]), obs)
