@@ -7,6 +7,7 @@ import json
 import os
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -16,9 +17,11 @@ import pytest
 from conftest import TRIGRID
 from trigrid_tools.bagfile import read, recover
 from trigrid_tools.inspect import report
-from trigrid_world import engine
+from trigrid_world import engine, launcher, runners
 from trigrid_world.launcher import agent_command, processes_of
+from trigrid_world.mapfile import load
 from trigrid_world.params import RunParams
+from trigrid_world.progress import ProgressLine
 
 
 def start(out: Path, *args: str) -> subprocess.Popen:
@@ -191,5 +194,37 @@ def test_a_robot_dying_before_the_start_fails_the_run_at_once(tmp_path):
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 1, stdout + stderr
     assert "robot_5 exited" in stderr and len(stderr.strip().splitlines()) == 1
+    time.sleep(0.3)
+    assert not pids_of(out)
+
+
+HANGING_WORLD = """
+import json, sys, time
+from pathlib import Path
+out = Path(sys.argv[1])
+print(json.dumps({"step": 0, "stage2": 0, "robots": 2, "coverage": 0.0}), flush=True)
+time.sleep(1.0)
+(out / "summary.json").write_text(json.dumps({"complete": True, "end_reason": "complete"}))
+time.sleep(60)                                        # ... and does not exit
+"""
+
+
+def test_a_world_that_hangs_after_its_summary_is_stopped_and_the_run_kept(
+        tmp_path, monkeypatch, capsys):
+    """The world's summary is the last thing it does (its bag is closed before): a world
+    stuck in its ROS shutdown after it is stopped once WORLD_EXIT_GRACE_S have passed, and
+    the run returns that summary with no process left behind."""
+    out = tmp_path / "run"
+    script = tmp_path / "hanging_world.py"
+    script.write_text(HANGING_WORLD)
+    monkeypatch.setattr(launcher, "world_command",
+                        lambda param_file, remaps=(): [sys.executable, str(script), str(out)])
+    monkeypatch.setattr(runners, "WORLD_EXIT_GRACE_S", 2.0)
+    params = RunParams(robots=2, seed=0, max_steps=5).resolved(load(None))
+    t0 = time.monotonic()
+    summary = runners.run_processes(params, out, ProgressLine(True), 5.0)
+    assert summary == {"complete": True, "end_reason": "complete"}
+    assert time.monotonic() - t0 < 30
+    assert "had not exited 2 s later: stopped" in capsys.readouterr().err
     time.sleep(0.3)
     assert not pids_of(out)

@@ -20,6 +20,8 @@ from .hosts import Hosting, host_env
 from .params import RunParams
 from .progress import ProgressLine
 
+WORLD_EXIT_GRACE_S = 30.0  # a world that wrote its summary gets this long to exit
+
 
 def write_summary(out: Path, summary: dict) -> None:
     out.mkdir(parents=True, exist_ok=True)
@@ -187,8 +189,19 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
             clock_started = threading.Event()
             reader = threading.Thread(target=pump, daemon=True)
             reader.start()
+            summarised_at: float | None = None
             while world.poll() is None and not stop:
                 time.sleep(0.1)
+                if (out / "summary.json").exists():
+                    # The summary is the world's last act: the bag is closed before it. A
+                    # world that then hangs in its ROS shutdown (seen once, at 50 robot
+                    # processes) would hold the run forever; it is stopped instead.
+                    summarised_at = summarised_at or time.monotonic()
+                    if time.monotonic() - summarised_at > WORLD_EXIT_GRACE_S:
+                        print(f"trigrid: the world wrote its summary but had not exited "
+                              f"{WORLD_EXIT_GRACE_S:.0f} s later: stopped", file=sys.stderr,
+                              flush=True)
+                        break
                 if not clock_started.is_set():
                     # A robot that dies before the clock starts would keep the world waiting
                     # for ready_timeout: say so now instead.
