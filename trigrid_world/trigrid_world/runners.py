@@ -139,6 +139,7 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
     made_out = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
     param_file = out / "params.yaml"
+    summary_path = out / "summary.json"   # the world's, written as its last act
     hosting = hosting or Hosting()
     write_parameter_file(param_file, params, out, step_timeout, live_port, hosting.namespaces,
                          hosting.ready_timeout)
@@ -192,7 +193,7 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
             summarised_at: float | None = None
             while world.poll() is None and not stop:
                 time.sleep(0.1)
-                if (out / "summary.json").exists():
+                if summary_path.exists():
                     # The summary is the world's last act: the bag is closed before it. A
                     # world that then hangs in its ROS shutdown (seen once, at 50 robot
                     # processes) would hold the run forever; it is stopped instead.
@@ -231,7 +232,6 @@ def run_processes(params: RunParams, out: Path, progress: ProgressLine,
     finally:
         group.stop()
         stop.restore()
-    summary_path = out / "summary.json"
     if stop:
         summary = json.loads(summary_path.read_text()) if summary_path.exists() else {
             "map": params.map, "robots": params.robots, "seed": params.seed, "vertices": 0,

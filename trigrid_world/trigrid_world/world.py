@@ -46,6 +46,10 @@ SHARED_TOL = 1e-9  # sides, radians: a robot's grid and position count as the co
 LABEL_TOL = 0.01   # sides: a sensed point is its grid's vertex up to rounding (or a shared
                    # sensing's grid, the same lattice to SHARED_TOL however far from q)
 SHARED_CACHE = 8192  # vertices whose sensing all robots share (about 20 MiB at most)
+# What a robot senses, in the world frame: (x, y, free, reachable) per vertex; and the key it
+# is cached under, the robot's grid (theta, qx, qy) and position (x, y).
+Sensed = tuple[tuple[float, float, bool, bool], ...]
+SenseKey = tuple[float, float, float, float, float]
 
 
 @dataclass(frozen=True)
@@ -207,8 +211,7 @@ def lb_ratio(search_steps: int | None, bound: int | None) -> float | None:
     return round(search_steps / bound, 4)
 
 
-def _labelled(g: Grid, world: tuple[tuple[float, float, bool, bool], ...]
-              ) -> list[SensedVertex]:
+def _labelled(g: Grid, world: Sensed) -> list[SensedVertex]:
     """Sensed vertices of g (world frame) as its labels: robot i's grid in its own frame has
     the same labels, so they reach the robot without a change of frame."""
     labels = g.snap([v[0] for v in world], [v[1] for v in world], LABEL_TOL)
@@ -297,18 +300,18 @@ class World:
         # relay); a robot on an agreed grid senses the same few vertices from the same
         # position again and again; the same segment is checked against W again and again.
         self._radio_graph: dict[int, list[Neighbour]] | None = None
-        self._sensed: dict[int, tuple[tuple[float, float, float, float, float], dict]] = {}
+        self._sensed: dict[int, tuple[tuple[float, float, float], dict]] = {}  # grid, by key
         # ... and robots on the common grid from the same vertex: its label and the grid's turn
-        self._sensed_shared: dict[tuple[Label, int], tuple] = {}
+        self._sensed_shared: dict[tuple[Label, int], Sensed] = {}
         self._turns: dict[int, tuple[tuple[float, float, float], int | None]] = {}
         self._offsets: dict[tuple[float, float, float], list[Label]] = {}  # per basis, reach
         self._segment_ok: dict[tuple[XY, XY], bool] = {}
         self._world_grids: dict[int, tuple[Grid, Grid]] = {}  # robot's grid -> in the world
         # what each robot sensed this step, in the world frame: its move is to one of them,
         # and sensing already checked that segment against W
-        self._sensed_now: dict[int, tuple[XY, tuple[tuple[float, float, bool, bool], ...]]] = {}
+        self._sensed_now: dict[int, tuple[XY, Sensed]] = {}
         # sensing done ahead for this step's observations, by the key sense() files it under
-        self._ahead: dict[tuple[float, float, float, float, float], tuple] = {}
+        self._ahead: dict[SenseKey, Sensed] = {}
         self.done = False
         self.end_reason = ""
 
@@ -370,13 +373,21 @@ class World:
             out[i] = found
         return out
 
-    def sense(self, i: int) -> list[SensedVertex]:
-        """Vertices of robot i's current grid within rs (and always its six neighbours)."""
+    def _sensing(self, i: int) -> tuple[Grid, XY, SenseKey] | None:
+        """Robot i's grid (world frame), position, and the key its sensing is cached under;
+        None before it has a grid."""
         g = self._world_grid(i)
         if g is None:
-            return []
+            return None
         p = self.positions[i]
-        key = (g.theta, g.qx, g.qy, p[0], p[1])
+        return g, p, (g.theta, g.qx, g.qy, p[0], p[1])
+
+    def sense(self, i: int) -> list[SensedVertex]:
+        """Vertices of robot i's current grid within rs (and always its six neighbours)."""
+        where = self._sensing(i)
+        if where is None:
+            return []
+        g, p, key = where
         grid_key, seen = self._sensed.get(i, (None, {}))
         if grid_key != key[:3]:
             seen = {}                    # another grid: what was sensed on the old one is void
@@ -396,7 +407,7 @@ class World:
         self._sensed_now[i] = (p, world)
         return list(local)
 
-    def _sensed_ahead(self, key: tuple, g: Grid, p: XY) -> tuple:
+    def _sensed_ahead(self, key: SenseKey, g: Grid, p: XY) -> Sensed:
         got = self._ahead.pop(key, None)
         return self._sense_world(g, p) if got is None else got
 
@@ -404,17 +415,15 @@ class World:
         """Sense, for robots `ids`, what sense() will find in none of its caches, in one
         shapely call for all of them: on a large map most of a step's sensing is new ground,
         and a call per robot costs more in shapely's and numpy's overhead than in checks."""
-        todo: dict[tuple, tuple[Grid, XY]] = {}
+        todo: dict[SenseKey, tuple[Grid, XY]] = {}
         shared_todo: set[tuple[Label, int]] = set()
         for i in ids:
-            g = self._world_grid(i)
-            if g is None:
+            where = self._sensing(i)
+            if where is None:
                 continue
-            p = self.positions[i]
-            key = (g.theta, g.qx, g.qy, p[0], p[1])
-            grid_key, seen = self._sensed.get(i, (None, {}))
-            if grid_key == key[:3] and key in seen:
-                continue
+            g, p, key = where
+            if key in self._sensed.get(i, (None, {}))[1]:
+                continue                 # the key holds the grid: another grid's are others
             shared = self._shared_key(i, g, p)
             if shared is not None:
                 if shared in self._sensed_shared or shared in shared_todo:
@@ -461,13 +470,12 @@ class World:
         a, b = here
         return [(a + da, b + db) for da, db in offsets]
 
-    def _sense_world(self, g: Grid, p: XY) -> tuple[tuple[float, float, bool, bool], ...]:
+    def _sense_world(self, g: Grid, p: XY) -> Sensed:
         """The vertices of g within rs of p (world frame), each free or not and reachable
         from p along a straight segment in W or not: shapely's part of sensing."""
         return self._sense_world_many([(g, p)])[0]
 
-    def _sense_world_many(self, where: list[tuple[Grid, XY]]
-                          ) -> list[tuple[tuple[float, float, bool, bool], ...]]:
+    def _sense_world_many(self, where: list[tuple[Grid, XY]]) -> list[Sensed]:
         """_sense_world of several (grid, position) pairs, in one shapely call per check."""
         reach = self.sensing_reach
         labels = [self._labels_near(g, p, reach) for g, p in where]
