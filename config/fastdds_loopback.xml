@@ -1,13 +1,14 @@
 <?xml version="1.0" encoding="UTF-8" ?>
-<!-- Loopback-only DDS for every trigrid process: shared memory between processes and UDPv4
-     bound to 127.0.0.1 only; the built-in transports (which bind every interface) are off. -->
+<!-- Loopback-only DDS for every trigrid process on one host: UDPv4 bound to 127.0.0.1 only;
+     the built-in transports (which bind every interface) are off. The processes run with
+     ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT, so this profile is all of their DDS set-up.
+     No shared memory: when 100 robot processes start at once on 2 cores, some shared-memory
+     ports came up broken ("open_and_lock_file failed"; Fast DDS issue 6117), and a robot
+     whose port is broken never hears the world. LOCALHOST would add rmw_fastrtps's own
+     shared-memory and UDPv4 transports (README, Start-up at scale). -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
-      <transport_descriptor>
-        <transport_id>trigrid_shm</transport_id>
-        <type>SHM</type>
-      </transport_descriptor>
       <transport_descriptor>
         <transport_id>trigrid_udp_loopback</transport_id>
         <type>UDPv4</type>
@@ -26,10 +27,22 @@
     <participant profile_name="trigrid_loopback" is_default_profile="true">
       <rtps>
         <userTransports>
-          <transport_id>trigrid_shm</transport_id>
           <transport_id>trigrid_udp_loopback</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
+        <!-- Discovery on 127.0.0.1 (ports from the domain and the participant id), starting
+             from the peers with participant ids 0 to maxInitialPeersRange - 1. A unicast
+             metatraffic locator also means no multicast one: nothing goes to a multicast
+             group. User data takes the transport's own locators: UDPv4 on the one interface
+             it may use. -->
+        <builtin>
+          <metatrafficUnicastLocatorList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </metatrafficUnicastLocatorList>
+          <initialPeersList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </initialPeersList>
+        </builtin>
       </rtps>
     </participant>
   </profiles>

@@ -19,7 +19,7 @@ _trigrid_u="$-"; set +u
 case "$_trigrid_u" in *u*) set -u;; esac
 unset _trigrid_u _trigrid_root
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
-export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT  # the profile below is all of DDS (README)
 export FASTRTPS_DEFAULT_PROFILES_FILE="$TRIGRID_ROOT/config/fastdds_loopback.xml"
 # A shell's default domain; `trigrid run` and the tests pick a free one of their own per run.
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( ($$ % 90) + 10 ))}"

@@ -9,12 +9,14 @@ import subprocess
 import time
 from pathlib import Path
 
+import pytest
 from rclpy.executors import SingleThreadedExecutor
 
 from conftest import TRIGRID
 from trigrid_agent import topics
 from trigrid_agent.agent_node import AgentNode
-from trigrid_world import engine
+from trigrid_world import engine, launcher
+from trigrid_world.errors import RunError
 from trigrid_world.launcher import agent_parameters
 from trigrid_world.params import RunParams
 from trigrid_world.world_node import WorldNode
@@ -61,7 +63,11 @@ def _udp_sockets_of(pid: int) -> list[str]:
 
 
 def test_dds_listens_on_loopback_only(ros_context, tmp_path):
-    """The participant's DDS ports (7400 + 250 * domain + ...) are bound to 127.0.0.1."""
+    """Every UDP socket of a process with a world and robots is bound to 127.0.0.1, and the
+    DDS ports (7400 + 250 * domain + ...) are among them. With the discovery range LOCALHOST,
+    rmw_fastrtps's own UDPv4 transport also bound sockets on 0.0.0.0 and on the host's
+    address; the loopback profile alone binds none. Nor does it map shared memory, whose
+    ports broke when 100 robot processes started at once (README, Start-up at scale)."""
     params = RunParams(map="corridors", robots=2, seed=0)
     world = WorldNode(params, tmp_path, context=ros_context)
     agents = [AgentNode(i, context=ros_context, **agent_parameters(world.params))
@@ -75,10 +81,12 @@ def test_dds_listens_on_loopback_only(ros_context, tmp_path):
             ex.spin_once(timeout_sec=0.1)
         domain = int(os.environ["ROS_DOMAIN_ID"])
         base = 7400 + 250 * domain
-        dds = [a for a in _udp_sockets_of(os.getpid())
-               if base <= int(a.split(":")[1], 16) < base + 250]
-        assert dds, "no DDS socket found"
-        assert all(a.split(":")[0] == "0100007F" for a in dds), dds  # 127.0.0.1
+        sockets = _udp_sockets_of(os.getpid())
+        assert any(base <= int(a.split(":")[1], 16) < base + 250 for a in sockets), sockets
+        assert all(a.split(":")[0] == "0100007F" for a in sockets), sockets  # 127.0.0.1
+        shm = [ln for ln in Path("/proc/self/maps").read_text().splitlines()
+               if "/dev/shm/fastrtps" in ln]
+        assert not shm, shm[:3]
     finally:
         ex.shutdown()
         for n in (world, *agents):
@@ -111,3 +119,17 @@ def test_only_the_world_writes_a_robots_inbox(ros_context, tmp_path):
         ex.shutdown()
         for n in (world, *agents):
             n.destroy_node()
+
+
+def test_one_host_dds_takes_the_loopback_profile_or_nothing(tmp_path, monkeypatch):
+    """The discovery range SYSTEM_DEFAULT hands DDS to the profile; without the profile it
+    would mean multicast on every interface, so a missing profile stops the run. The shell
+    (scripts/env.sh, where the suite runs) sets what the launcher sets."""
+    env = launcher.ros_env(7)
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == launcher.ONE_HOST_DISCOVERY
+    assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == launcher.ONE_HOST_DISCOVERY
+    assert Path(env["FASTRTPS_DEFAULT_PROFILES_FILE"]) == Path(
+        os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"])
+    monkeypatch.setenv("TRIGRID_ROOT", str(tmp_path))
+    with pytest.raises(RunError, match="no DDS profile"):
+        launcher.ros_env(7)

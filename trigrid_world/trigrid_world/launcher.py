@@ -66,10 +66,26 @@ def dds_env(domain: int, profile: Path, discovery: str, **extra: str) -> dict[st
     return env
 
 
+# The discovery range of one host's processes: the middleware's own settings, which the
+# loopback profile makes all of them. LOCALHOST would add rmw_fastrtps's own transports: a
+# UDPv4 one on every interface, and shared memory, with which robots of a 100-process run
+# were lost (README, Start-up at scale).
+ONE_HOST_DISCOVERY = "SYSTEM_DEFAULT"
+
+
+def loopback_profile() -> Path:
+    """config/fastdds_loopback.xml. Without it SYSTEM_DEFAULT would mean Fast DDS's defaults
+    (multicast discovery on every interface), so its absence stops the run."""
+    root = Path(os.environ.get("TRIGRID_ROOT", Path(__file__).resolve().parents[2]))
+    profile = root / "config" / "fastdds_loopback.xml"
+    if not profile.is_file():
+        raise RunError(f"no DDS profile at {profile}: DDS would not stay on loopback")
+    return profile
+
+
 def ros_env(domain: int) -> dict[str, str]:
     """One host: DDS on loopback only (config/fastdds_loopback.xml)."""
-    root = Path(os.environ.get("TRIGRID_ROOT", Path(__file__).resolve().parents[2]))
-    return dds_env(domain, root / "config" / "fastdds_loopback.xml", "LOCALHOST")
+    return dds_env(domain, loopback_profile(), ONE_HOST_DISCOVERY)
 
 
 DISCOVERY_PORT = 11811  # plus the run's domain id: each run its own discovery server
