@@ -265,3 +265,28 @@ def test_sensing_ahead_for_the_team_gives_each_robot_what_it_senses_alone():
         assert got.observations == want.observations
     assert alone.done and ahead.positions == alone.positions
     assert ahead.vertices and sum(b > 1 for b in batches) > 50
+
+
+def _pairwise(values, dist):
+    return max((dist(a, b) for i, a in enumerate(values) for b in values[i + 1:]), default=0.0)
+
+
+def test_spreads_are_the_largest_of_all_pairs():
+    """world_state's theta and q spreads, taken without comparing every pair of robots."""
+    from trigrid_agent.grid import heading_difference
+    from trigrid_world.world import heading_spread, point_spread
+    rng = np.random.default_rng(5)
+    for n in (0, 1, 2, 3, 16, 17, 40, 200):
+        for scale in (1.0, 1e-9):        # spread out, or all but agreed (late in stage 1)
+            for _ in range(20):
+                thetas = [float(t) for t in 0.3 + scale * rng.uniform(-3.0, 3.0, n)]
+                pts = [(float(x), float(y)) for x, y in 5.0 + scale * rng.normal(size=(n, 2))]
+                assert heading_spread(thetas) == _pairwise(thetas, heading_difference)
+                assert point_spread(pts) == _pairwise(pts, math.dist)
+    # collinear and coincident points: the hull is a line or a point
+    line = [(float(i), 2.0 * i) for i in range(30)]
+    assert point_spread(line) == _pairwise(line, math.dist)
+    assert point_spread([(1.0, 1.0)] * 30) == 0.0
+    assert heading_spread([0.1] * 30) == 0.0
+    # the 60-degree symmetry: headings a sixth of a turn apart are one grid
+    assert heading_spread([0.1 + k * math.pi / 3 for k in range(30)]) < 1e-12

@@ -9,6 +9,7 @@ same order, which is why they produce the same run.
 
 from __future__ import annotations
 
+import bisect
 import functools
 import heapq
 import math
@@ -209,6 +210,44 @@ def lb_ratio(search_steps: int | None, bound: int | None) -> float | None:
     if search_steps is None or not bound:
         return None
     return round(search_steps / bound, 4)
+
+
+PAIRWISE = 16  # up to this many grids, the spreads are taken over all pairs
+
+
+def heading_spread(thetas: list[float]) -> float:
+    """The largest heading_difference of any two headings, in O(n log n) rather than over all
+    n(n-1)/2 pairs (world_state reports it every step; 4,950 pairs at 100 robots).
+
+    On the circle of 6*theta the heading farthest from one is the one nearest its antipode:
+    after sorting, only the two headings either side of each antipode are compared.
+    """
+    n = len(thetas)
+    if n <= PAIRWISE:
+        return max((heading_difference(thetas[a], thetas[b])
+                    for a in range(n) for b in range(a + 1, n)), default=0.0)
+    tau = 2.0 * math.pi
+    order = sorted(range(n), key=lambda i: (6.0 * thetas[i]) % tau)
+    phis = [(6.0 * thetas[i]) % tau for i in order]
+    best = 0.0
+    for i, phi in zip(order, phis, strict=True):
+        at = bisect.bisect_left(phis, (phi + math.pi) % tau)
+        for j in (order[(at - 1) % n], order[at % n]):
+            a, b = min(i, j), max(i, j)    # as the pairs are taken in order: a - b rounds
+            best = max(best, heading_difference(thetas[a], thetas[b]))
+    return best
+
+
+def point_spread(points: list[XY]) -> float:
+    """The largest distance between two of the points: the farthest pair are corners of
+    their convex hull, so only the hull's corners are compared (O(n log n))."""
+    if len(points) > PAIRWISE:
+        hull = shapely.convex_hull(shapely.multipoints(points))
+        ring = hull.exterior if isinstance(hull, shapely.Polygon) else hull
+        points = list(dict.fromkeys(ring.coords))
+    n = len(points)
+    return max((math.hypot(points[a][0] - points[b][0], points[a][1] - points[b][1])
+                for a in range(n) for b in range(a + 1, n)), default=0.0)
 
 
 def _labelled(g: Grid, world: Sensed) -> list[SensedVertex]:
@@ -739,11 +778,8 @@ class World:
         ids = tuple(self.robot_ids)
         grids = {i: self._world_grid(i) for i in ids}
         live_grids = [g for i, g in grids.items() if g is not None and i in self.live]
-        tspread = qspread = 0.0
-        for a in range(len(live_grids)):
-            for b in range(a + 1, len(live_grids)):
-                dt, dq = live_grids[a].distance_to(live_grids[b])
-                tspread, qspread = max(tspread, dt), max(qspread, dq)
+        tspread = heading_spread([g.theta for g in live_grids])
+        qspread = point_spread([g.q for g in live_grids])
         n = len(self.vertices)
         return Snapshot(
             step=self.k,

@@ -112,6 +112,8 @@ class WorldNode(Node):
         self._pubs: dict[str, object] = {}
         self._ready: set[int] = set()
         self._replies: dict[int, dict[str, object]] = {}
+        self._answered = 0  # robots with all their replies in this step: a count, so that a
+        # step's 2n messages cost O(n) to check, not O(n^2)
         self._started = time.monotonic()
         self._step_started = 0.0
         self._running = False
@@ -164,7 +166,10 @@ class WorldNode(Node):
                 return
             if not self._running or msg.step != self.world.k or i not in self.world.live:
                 return
-            self._replies.setdefault(i, {})[kind] = msg
+            got = self._replies.setdefault(i, {})
+            if kind not in got and len(got) == REPLIES - 1:
+                self._answered += 1
+            got[kind] = msg
             self._maybe_advance()
 
         return callback
@@ -226,6 +231,7 @@ class WorldNode(Node):
 
     def _send_step(self) -> None:
         self._replies = {}
+        self._answered = 0
         clock = clock_msg(self.world.k)
         set_step(self, clock.clock)
         self._send(topics.CLOCK, clock)
@@ -258,7 +264,9 @@ class WorldNode(Node):
         return msgs
 
     def _maybe_advance(self) -> None:
-        if any(len(self._replies.get(i, {})) < REPLIES for i in self.world.live):
+        # robots lost this step may have answered, so a full count is the check itself
+        if self._answered < len(self.world.live) or any(
+                len(self._replies.get(i, {})) < REPLIES for i in self.world.live):
             return
         replies = {}
         for i, r in self._replies.items():
