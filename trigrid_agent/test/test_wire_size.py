@@ -69,3 +69,46 @@ def test_a_fragment_whose_columns_disagree_is_refused():
         wire_size.raw_map_bytes(data)
     with pytest.raises(ValueError):
         convert.batch_from_msg(msg)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_a_relayed_message_reaches_its_receiver_as_sent(seed):
+    """The world hands each message on as the bytes its sender's outbox carried: spliced
+    into an observation at whatever offset, it decodes to what rclpy would have sent."""
+    from rclpy.serialization import deserialize_message
+
+    from trigrid_agent.messages import Neighbour, Observation, SensedVertex
+    from trigrid_msgs import msg as tm
+
+    rng = np.random.default_rng(100 + seed)
+    for _ in range(10):
+        msgs = [random_message(rng, int(rng.choice([0, 1, 2, 3, 17])), bool(rng.integers(2)))
+                for _ in range(int(rng.integers(0, 6)))]
+        step, robot = int(rng.integers(0, 2**31)), int(rng.integers(1, 200))
+        data = wire(step, robot, msgs)
+        batch = wire_size.split_batch(data)
+        assert (batch.step, batch.robot_id, batch.size) == (step, robot, len(data))
+        assert batch.map_bytes == wire_size.raw_map_bytes(data)
+        assert [(r.sender, r.receiver, r.seq) for r in batch.messages] == [
+            (m.sender, m.receiver, m.seq) for m in msgs]
+        # observations of every length before the radio: each message lands at both phases
+        k = int(rng.integers(0, 4))
+        obs = Observation(
+            step, robot, float(rng.normal()), float(rng.normal()), bool(rng.integers(2)),
+            tuple(Neighbour(j, 1.0, 0.5, True) for j in range(int(rng.integers(0, 3)))),
+            tuple(SensedVertex(j, -j, bool(j % 2), True) for j in range(int(rng.integers(0, 5)))),
+            targets=tuple((0.5 * j, 1.0) for j in range(k)))
+        spliced = wire_size.with_radio(serialize_message(convert.observation_to_msg(obs)),
+                                       batch.messages)
+        sent = convert.observation_to_msg(obs, [convert.radio_to_msg(m) for m in msgs])
+        assert len(spliced) == len(serialize_message(sent))
+        assert deserialize_message(spliced, tm.Observation) == sent
+
+
+def test_splicing_refuses_what_does_not_end_in_an_empty_sequence():
+    data = wire(3, 1, [random_message(np.random.default_rng(0), 3, True)])
+    for bad in (b"\x00\x01\x00\x00\x01\x00\x00\x00", b"\x00\x00\x00\x00\x00\x00\x00\x00"):
+        with pytest.raises(ValueError):     # a sequence of one; big-endian
+            wire_size.with_radio(bad, wire_size.split_batch(data).messages)
+    with pytest.raises(ValueError):
+        wire_size.split_batch(data[:-4])

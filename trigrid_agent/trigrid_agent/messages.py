@@ -137,8 +137,11 @@ class RobotStatus:
 
 @dataclass(frozen=True)
 class StepReply:
+    # a robot's messages; the world node's are wire_size.Relayed, the bytes as sent: the
+    # world reads only their sender, receiver and seq
     outbox: tuple[RadioMessage, ...]
     status: RobotStatus
+    wire: tuple[int, int] | None = None  # the outbox's bytes and map bytes, if it came as bytes
 
     @property
     def move(self) -> MoveCommand:

@@ -1,4 +1,5 @@
-"""The exact size on the wire of a robot's outbox, a trigrid_msgs/RadioBatch, without rclpy.
+"""Radio messages on the wire without rclpy: the exact size of a robot's outbox (a
+trigrid_msgs/RadioBatch), and its messages handed on to their receivers unopened.
 
 The radio budget is counted by the pure world model, which both engines share, so it cannot
 call rclpy's serializer. This mirrors the layout rclpy's CDR serializer gives RadioBatch
@@ -9,13 +10,21 @@ rclpy.serialization.serialize_message.
 
 `raw_map_bytes` reads the same layout from a serialized batch, so `inspect` can say how much
 of a recording's radio traffic was map fragments without decoding every message.
+
+`split_batch` and `with_radio` let the world node relay a message as the bytes its sender
+sent: decoding a RadioMessage into rclpy objects (a MapFragment and three ValueFragments,
+each built twice) and encoding it again into the receiver's Observation was the larger part
+of the world's work at 50 robots. A RadioMessage's layout depends on where it starts only
+through the padding before `ack`, the one 8-aligned field that does not follow another.
 """
 
 from __future__ import annotations
 
 import struct
 from collections.abc import Sequence
+from dataclasses import dataclass
 from functools import lru_cache
+from typing import NamedTuple
 
 from .messages import RadioMessage
 
@@ -92,7 +101,10 @@ def batch_size(messages: Sequence[RadioMessage]) -> int:
 
 def batch_sizes(messages: Sequence[RadioMessage]) -> tuple[int, int]:
     """(bytes of the batch, of them the bytes its map fragments add to it)."""
-    counts = _counts(messages)
+    return _sizes(_counts(messages))
+
+
+def _sizes(counts: Sequence[Counts]) -> tuple[int, int]:
     total = _batch_end(counts)
     bare = total if not any(c[0] for c in counts) else _batch_end([(0, *c[1:]) for c in counts])
     return ENCAPSULATION + total, total - bare
@@ -114,25 +126,87 @@ def _read_fragment(body: memoryview, offset: int, columns: tuple[int, ...]) -> t
     return n, offset
 
 
-def raw_map_bytes(data: bytes) -> int:
-    """The bytes map fragments add to one serialized RadioBatch (see `batch_sizes`)."""
+def _walk(data: bytes) -> tuple[memoryview, int, int, list[tuple[int, int, Counts]]]:
+    """A serialized RadioBatch's body, step, robot id, and each message's (start, end,
+    counts), checked against the layout: a ValueError if the bytes are not such a batch."""
     if len(data) < ENCAPSULATION + 12 or data[1] != 1:
         raise ValueError("not a little-endian CDR RadioBatch")
     body = memoryview(data)[ENCAPSULATION:]
-    (count,) = struct.unpack_from("<I", body, 8)
-    counts: list[Counts] = []
+    step, robot_id, count = struct.unpack_from("<3I", body, 0)
+    spans = []
     o = 12
     try:
         for _ in range(count):
-            n, o = _read_fragment(body, _to_map(o), _MAP)
+            start = _align(o, 4)
+            n, o = _read_fragment(body, _to_map(start), _MAP)
             o = _after_map(o)
             tail = []
             for _ in range(3):
                 k, o = _read_fragment(body, o, _VALUE)
                 tail.append(k)
-            counts.append((n, *tail))
+            spans.append((start, o, (n, *tail)))
     except struct.error as e:
         raise ValueError(f"a RadioBatch cut short: {e}") from None
     if o != len(body):
         raise ValueError(f"a RadioBatch of {count} messages is {o} bytes, not {len(body)}")
-    return o - _batch_end([(0, *c[1:]) for c in counts])
+    return body, step, robot_id, spans
+
+
+def raw_map_bytes(data: bytes) -> int:
+    """The bytes map fragments add to one serialized RadioBatch (see `batch_sizes`)."""
+    return _sizes([c for _, _, c in _walk(data)[3]])[1]
+
+
+_PAD = bytes(4)
+
+
+@dataclass(frozen=True, slots=True)
+class Relayed:
+    """One RadioMessage as its sender's outbox carried it: whom it is from and for, the
+    sender's step, and its bytes, which the relay hands on without decoding them."""
+
+    sender: int
+    receiver: int
+    seq: int
+    head: bytes   # sender, receiver, seq
+    tail: bytes   # from ack on, as laid out from an 8-aligned offset
+
+    def at(self, offset: int) -> bytes:
+        """Its bytes at `offset` (4-aligned) of a CDR body: ack is 8-aligned, so four bytes of
+        padding follow the head when the head starts 8-aligned; nothing else moves."""
+        return self.head + _PAD + self.tail if offset % 8 == 0 else self.head + self.tail
+
+
+class Batch(NamedTuple):
+    step: int
+    robot_id: int
+    messages: tuple[Relayed, ...]
+    size: int        # bytes of the serialized batch: what the radio budget counts
+    map_bytes: int   # of them, what its map fragments add
+
+
+def split_batch(data: bytes) -> Batch:
+    """A serialized RadioBatch as its messages, unopened; a ValueError if it is not one."""
+    body, step, robot_id, spans = _walk(data)
+    messages = []
+    for start, end, _ in spans:
+        sender, receiver, seq = struct.unpack_from("<3I", body, start)
+        messages.append(Relayed(sender, receiver, seq, bytes(body[start:start + 12]),
+                                bytes(body[_align(start + 12, 8):end])))
+    return Batch(step, robot_id, tuple(messages), len(data),
+                 _sizes([c for _, _, c in spans])[1])
+
+
+def with_radio(data: bytes, messages: Sequence[Relayed]) -> bytes:
+    """`data`, a serialized message whose last field is an empty RadioMessage[] (an
+    Observation's `radio`), with that field holding `messages`: what rclpy would serialize,
+    up to the padding bytes' values, which CDR leaves unspecified."""
+    if len(data) < ENCAPSULATION + 4 or data[1] != 1 or data[-4:] != _PAD:
+        raise ValueError("not a little-endian CDR message ending in an empty sequence")
+    out = [data[:-4], struct.pack("<I", len(messages))]
+    o = len(data) - ENCAPSULATION
+    for m in messages:
+        b = m.at(o)
+        out.append(b)
+        o += len(b)
+    return b"".join(out)

@@ -579,7 +579,8 @@ class World:
         due = self.k + 1 + self.config.comm_delay
         loss = self.config.message_loss
         for i in sorted(self.live):
-            total, map_bytes = wire_size.batch_sizes(replies[i].outbox)
+            r = replies[i]
+            total, map_bytes = r.wire if r.wire is not None else wire_size.batch_sizes(r.outbox)
             self.radio_bytes += total
             self.radio_map_bytes += map_bytes
             self.robot_steps += 1

@@ -25,8 +25,8 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.signals import SignalHandlerOptions
 
-from trigrid_agent import convert, executors, topics
-from trigrid_agent.messages import RadioMessage, StepReply
+from trigrid_agent import convert, executors, topics, wire_size
+from trigrid_agent.messages import StepReply
 from trigrid_agent.parameters import declare, declare_all
 from trigrid_agent.signals import StopSignal
 from trigrid_agent.step_clock import follow_step_clock, set_step
@@ -119,9 +119,6 @@ class WorldNode(Node):
         self._running = False
         self._rejoining: set[int] = set()
         self._wrong_policy: set[int] = set()
-        # each step's outbox messages as they came, by the identity of their core twins: the
-        # relay hands a message on as it is instead of building it again
-        self._carried: dict[int, dict[int, tuple[RadioMessage, tm.RadioMessage]]] = {}
 
         incoming = {}
         self._subs: dict[str, object] = {}
@@ -146,7 +143,9 @@ class WorldNode(Node):
 
     # ----------------------------------------------------------- plumbing
     def _send(self, name: str, msg: object) -> None:
-        data = serialize_message(msg)
+        self._send_bytes(name, serialize_message(msg))
+
+    def _send_bytes(self, name: str, data: bytes) -> None:
         self.bag.write(name, data)
         self._pubs[name].publish(data)  # type: ignore[attr-defined]
         if self.live is not None:
@@ -155,7 +154,9 @@ class WorldNode(Node):
     def _receiver(self, i: int, kind: str, name: str, mtype: type) -> Callable[[bytes], None]:
         def callback(data: bytes) -> None:
             self.bag.write(name, data)
-            msg = deserialize_message(data, mtype)
+            # an outbox is relayed as its sender sent it: split into messages, not decoded
+            msg = (wire_size.split_batch(data) if kind == "outbox"
+                   else deserialize_message(data, mtype))
             if kind == "state" and msg.stage == tm.RobotState.READY:
                 if msg.policy != self.params.policy:
                     self._wrong_policy_ready(i, msg.policy)
@@ -244,24 +245,9 @@ class WorldNode(Node):
         self._step_started = time.monotonic()
         self.world.sense_ahead(sorted(self.world.live))
         for i in sorted(self.world.live):
-            obs = convert.observation_to_msg(self.world.observation(i), self._inbox(i))
-            self._send(topics.observation(i, self.ns[i]), obs)
-        for k in [k for k in self._carried if k < self.world.k - 1 - self.world.config.comm_delay]:
-            del self._carried[k]   # due by now: delivered, or lost to range or loss
-
-    def _outbox(self, batch: tm.RadioBatch) -> tuple[RadioMessage, ...]:
-        out = convert.batch_from_msg(batch)
-        self._carried.setdefault(self.world.k, {}).update(
-            (id(r), (r, m)) for r, m in zip(out, batch.messages, strict=True))
-        return tuple(out)
-
-    def _inbox(self, i: int) -> list[tm.RadioMessage]:
-        """Robot i's mail this step, each message as its sender's outbox carried it."""
-        msgs = []
-        for r in self.world.inbox(i):
-            sent = self._carried.get(r.seq, {}).get(id(r))
-            msgs.append(sent[1] if sent is not None and sent[0] is r else convert.radio_to_msg(r))
-        return msgs
+            obs = serialize_message(convert.observation_to_msg(self.world.observation(i)))
+            self._send_bytes(topics.observation(i, self.ns[i]),
+                             wire_size.with_radio(obs, self.world.inbox(i)))  # type: ignore[arg-type]
 
     def _maybe_advance(self) -> None:
         # robots lost this step may have answered, so a full count is the check itself
@@ -272,8 +258,9 @@ class WorldNode(Node):
         for i, r in self._replies.items():
             if i in self.world.live:
                 status = convert.status_from_msg(r["state"])  # type: ignore[arg-type]
-                outbox = self._outbox(r["outbox"])  # type: ignore[arg-type]
-                replies[i] = StepReply(outbox, status)
+                batch: wire_size.Batch = r["outbox"]  # type: ignore[assignment]
+                replies[i] = StepReply(batch.messages, status,  # type: ignore[arg-type]
+                                       wire=(batch.size, batch.map_bytes))
         self.world.advance(replies)
         # This step's ground truth and scene are built now, before the next step starts (it
         # may let a restarted robot rejoin); they are serialised and published after the
