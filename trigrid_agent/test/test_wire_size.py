@@ -112,3 +112,23 @@ def test_splicing_refuses_what_does_not_end_in_an_empty_sequence():
             wire_size.with_radio(bad, wire_size.split_batch(data).messages)
     with pytest.raises(ValueError):
         wire_size.split_batch(data[:-4])
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_an_outbox_encoded_by_hand_is_what_rclpy_encodes(seed):
+    from rclpy.serialization import deserialize_message
+
+    from trigrid_msgs import msg as tm
+
+    rng = np.random.default_rng(200 + seed)
+    for _ in range(10):
+        msgs = [random_message(rng, int(rng.choice([0, 1, 2, 3, 5, 17])), bool(rng.integers(2)))
+                for _ in range(int(rng.integers(0, 6)))]
+        step, robot = int(rng.integers(0, 2**31)), int(rng.integers(1, 200))
+        data = wire_size.encode_batch(step, robot, msgs)
+        assert len(data) == len(wire(step, robot, msgs)) == wire_size.batch_size(msgs)
+        assert deserialize_message(data, tm.RadioBatch) == convert.batch_to_msg(step, robot, msgs)
+        assert wire_size.raw_map_bytes(data) == wire_size.batch_sizes(msgs)[1]
+    bad = random_message(rng, 1, False)
+    with pytest.raises(ValueError):
+        wire_size.encode_batch(1, 1, [RadioMessage(**{**bad.__dict__, "sender": -1})])

@@ -23,7 +23,7 @@ from rclpy.utilities import remove_ros_args
 
 from trigrid_msgs import msg as tm
 
-from . import convert, executors, topics
+from . import convert, executors, topics, wire_size
 from .messages import RobotStatus
 from .parameters import declare, declare_all
 from .robot import Robot, RobotParams
@@ -115,7 +115,8 @@ class AgentNode(Node):
             self._ready_timer = None
         reply = self.robot.step(convert.observation_from_msg(m), convert.radio_from_msgs(m.radio))
         self._last_step = m.step
-        self._pub_out.publish(convert.batch_to_msg(m.step, self.robot_id, list(reply.outbox)))
+        # the outbox as its bytes: building its rclpy objects cost more than sending them
+        self._pub_out.publish(wire_size.encode_batch(m.step, self.robot_id, reply.outbox))
         self._pub_state.publish(convert.status_to_msg(reply.status))  # with the move
 
 

@@ -210,3 +210,42 @@ def with_radio(data: bytes, messages: Sequence[Relayed]) -> bytes:
         out.append(b)
         o += len(b)
     return b"".join(out)
+
+
+_HEAD = struct.Struct("<3I")
+_MIDDLE = struct.Struct("<qB3xId3d")   # ack, stage, grid_origin, theta, q: from 8-aligned
+
+
+def _column(out: bytearray, code: str, values: Sequence[int]) -> None:
+    out += bytes(-len(out) % 4)        # (the body starts 4 bytes in: 4-aligned is aligned)
+    out += struct.pack(f"<I{len(values)}{code}", len(values), *values)
+
+
+def _fragment_into(out: bytearray, labels: Sequence[tuple[int, int]], values: Sequence[int],
+                   code: str) -> None:
+    _column(out, "i", [lb[0] for lb in labels])
+    _column(out, "i", [lb[1] for lb in labels])
+    _column(out, code, values)
+
+
+def encode_batch(step: int, robot_id: int, messages: Sequence[RadioMessage]) -> bytes:
+    """A robot's outbox as rclpy would serialize `convert.batch_to_msg(step, robot_id,
+    messages)` (up to the padding bytes' values), without building its rclpy objects: a
+    RadioMessage's MapFragment and three ValueFragments cost more to build than to send."""
+    out = bytearray(b"\x00\x01\x00\x00")
+    try:
+        out += _HEAD.pack(step, robot_id, len(messages))
+        for m in messages:
+            out += _HEAD.pack(m.sender, m.receiver, m.seq)
+            out += bytes(-(len(out) - ENCAPSULATION) % 8)
+            out += _MIDDLE.pack(m.ack, m.stage, m.origin, m.theta, m.qx, m.qy, 0.0)
+            _fragment_into(out, m.map.labels, m.map.state, "B")
+            t = m.target
+            out.append(t is not None)                    # has_target: a byte where it falls
+            out += bytes(-len(out) % 4)
+            out += struct.pack("<ii", *(t if t is not None else (0, 0)))
+            for f in (m.visits, m.edges, m.finds):
+                _fragment_into(out, f.labels, f.value, "I")
+    except struct.error as e:
+        raise ValueError(f"a radio message that does not fit its fields: {e}") from None
+    return bytes(out)
