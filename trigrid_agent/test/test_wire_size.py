@@ -132,3 +132,33 @@ def test_an_outbox_encoded_by_hand_is_what_rclpy_encodes(seed):
     bad = random_message(rng, 1, False)
     with pytest.raises(ValueError):
         wire_size.encode_batch(1, 1, [RadioMessage(**{**bad.__dict__, "sender": -1})])
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_a_robot_reads_its_inbox_as_rclpy_would(seed):
+    from rclpy.serialization import deserialize_message
+
+    from trigrid_agent.messages import Neighbour, Observation, SensedVertex
+    from trigrid_msgs import msg as tm
+
+    rng = np.random.default_rng(300 + seed)
+    for _ in range(10):
+        msgs = [random_message(rng, int(rng.choice([0, 1, 2, 3, 17])), bool(rng.integers(2)))
+                for _ in range(int(rng.integers(0, 6)))]
+        obs = Observation(
+            int(rng.integers(0, 2**31)), int(rng.integers(1, 200)), float(rng.normal()),
+            float(rng.normal()), bool(rng.integers(2)),
+            tuple(Neighbour(j, float(rng.uniform(0, 3)), float(rng.normal()), bool(j % 3))
+                  for j in range(int(rng.integers(0, 4)))),
+            tuple(SensedVertex(int(rng.integers(-99, 99)), -j, bool(j % 2), bool(j % 3))
+                  for j in range(int(rng.integers(0, 7)))),
+            finished=bool(rng.integers(2)),
+            targets=tuple((0.5 * j, 1.0) for j in range(int(rng.integers(0, 3)))))
+        sent = convert.observation_to_msg(obs, [convert.radio_to_msg(m) for m in msgs])
+        bare, inbox = wire_size.split_observation(serialize_message(sent))
+        assert inbox == msgs
+        assert deserialize_message(bare, tm.Observation) == convert.observation_to_msg(obs)
+    with pytest.raises(ValueError):
+        wire_size.split_observation(serialize_message(sent)[:-2])
+    with pytest.raises(ValueError):
+        wire_size.split_observation(serialize_message(sent) + b"\x00" * 4)

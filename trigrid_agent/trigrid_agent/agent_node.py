@@ -18,6 +18,7 @@ from rclpy.context import Context
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
@@ -71,8 +72,9 @@ class AgentNode(Node):
         q = topics.STEP_QOS
         self._pub_out = self.create_publisher(tm.RadioBatch, topics.OUTBOX, q)
         self._pub_state = self.create_publisher(tm.RobotState, topics.STATE, q)
+        # taken as bytes: the inbox is decoded straight into the core's messages
         self._sub_obs = self.create_subscription(tm.Observation, topics.OBSERVATION,
-                                                 self._on_obs, q)
+                                                 self._on_obs, q, raw=True)
         # Announce readiness until the world starts the clock.
         # steady, not sim time: before the world's first /clock, sim time stands still
         self._ready_timer = self.create_timer(0.2, self._announce,
@@ -99,9 +101,11 @@ class AgentNode(Node):
                         policy=self.robot.params.policy)
         ))
 
-    def _on_obs(self, m: tm.Observation) -> None:
+    def _on_obs(self, data: bytes) -> None:
         """A step starts: the observation carries the robot's radio inbox too, so one
         message wakes the robot once a step."""
+        bare, inbox = wire_size.split_observation(data)
+        m = deserialize_message(bare, tm.Observation)
         if m.finished:
             self.finished = True
             return
@@ -113,7 +117,7 @@ class AgentNode(Node):
             self._ready_timer.cancel()
             self.destroy_timer(self._ready_timer)
             self._ready_timer = None
-        reply = self.robot.step(convert.observation_from_msg(m), convert.radio_from_msgs(m.radio))
+        reply = self.robot.step(convert.observation_from_msg(m), inbox)
         self._last_step = m.step
         # the outbox as its bytes: building its rclpy objects cost more than sending them
         self._pub_out.publish(wire_size.encode_batch(m.step, self.robot_id, reply.outbox))

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import NamedTuple
 
-from .messages import RadioMessage
+from .messages import MapFragment, RadioMessage, ValueFragment
 
 ENCAPSULATION = 4      # CDR header: representation id and options
 _POINT = 24            # geometry_msgs/Point: three float64
@@ -249,3 +249,71 @@ def encode_batch(step: int, robot_id: int, messages: Sequence[RadioMessage]) -> 
     except struct.error as e:
         raise ValueError(f"a radio message that does not fit its fields: {e}") from None
     return bytes(out)
+
+
+def _read_column(body: memoryview, o: int, code: str, size: int) -> tuple[tuple[int, ...], int]:
+    o = _align(o, 4)
+    (n,) = struct.unpack_from("<I", body, o)
+    return struct.unpack_from(f"<{n}{code}", body, o + 4), o + 4 + size * n
+
+
+def _read_labelled(body: memoryview, o: int, code: str, size: int
+                   ) -> tuple[tuple[tuple[int, int], ...], tuple[int, ...], int]:
+    a, o = _read_column(body, o, "i", 4)
+    b, o = _read_column(body, o, "i", 4)
+    values, o = _read_column(body, o, code, size)
+    if not len(a) == len(b) == len(values):
+        raise ValueError("a fragment's columns differ in length")
+    return tuple(zip(a, b, strict=True)), values, o
+
+
+def _decode_message(body: memoryview, o: int) -> tuple[RadioMessage, int]:
+    sender, receiver, seq = _HEAD.unpack_from(body, o)
+    o = _align(o + 12, 8)
+    ack, stage, origin, theta, qx, qy, _ = _MIDDLE.unpack_from(body, o)
+    labels, state, o = _read_labelled(body, o + _MIDDLE.size, "B", 1)
+    has_target = body[o]
+    o = _align(o + 1, 4)
+    target = struct.unpack_from("<ii", body, o) if has_target else None
+    o += 8
+    fragments = []
+    for _ in range(3):
+        lbs, values, o = _read_labelled(body, o, "I", 4)
+        fragments.append(ValueFragment(lbs, values))
+    return RadioMessage(sender, receiver, seq, ack, stage, origin, theta, qx, qy,
+                        MapFragment(labels, state), target, *fragments), o
+
+
+def split_observation(data: bytes) -> tuple[bytes, list[RadioMessage]]:
+    """A serialized Observation as (the same with an empty radio, its radio inbox decoded):
+    what `convert.radio_from_msgs(deserialize_message(data, Observation).radio)` gives,
+    without building the inbox's rclpy objects. A ValueError if it is not an Observation."""
+    if len(data) < ENCAPSULATION + 8 or data[1] != 1:
+        raise ValueError("not a little-endian CDR Observation")
+    body = memoryview(data)[ENCAPSULATION:]
+    try:
+        (n,) = struct.unpack_from("<I", body, 8)          # header: stamp, then frame_id
+        o = _align(12 + n, 4) + 8                          # step, robot_id
+        o = _align(o, 8) + 24 + 1                          # position, moved
+        (n,) = struct.unpack_from("<I", body, _align(o, 4))
+        o = _align(o, 4) + 4
+        for _ in range(n):                                 # neighbours: id, range, bearing, ok
+            o = _align(_align(o, 4) + 4, 8) + 16 + 1
+        for size in (4, 4, 1, 1):                          # sensed: a, b, free, reachable
+            o = _read_column(body, o, {4: "i", 1: "B"}[size], size)[1]
+        o += 1                                             # finished
+        (n,) = struct.unpack_from("<I", body, _align(o, 4))
+        o = _align(o, 4) + 4
+        for _ in range(n):                                 # targets
+            o = _align(o, 8) + 24
+        at = _align(o, 4)
+        (n,) = struct.unpack_from("<I", body, at)
+        o, inbox = at + 4, []
+        for _ in range(n):
+            m, o = _decode_message(body, _align(o, 4))
+            inbox.append(m)
+    except struct.error as e:
+        raise ValueError(f"an Observation cut short: {e}") from None
+    if o != len(body):
+        raise ValueError(f"an Observation of {o} bytes, not {len(body)}")
+    return bytes(data[:ENCAPSULATION + at]) + _PAD, inbox
