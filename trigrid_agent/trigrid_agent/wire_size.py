@@ -101,10 +101,7 @@ def batch_size(messages: Sequence[RadioMessage]) -> int:
 
 def batch_sizes(messages: Sequence[RadioMessage]) -> tuple[int, int]:
     """(bytes of the batch, of them the bytes its map fragments add to it)."""
-    return _sizes(_counts(messages))
-
-
-def _sizes(counts: Sequence[Counts]) -> tuple[int, int]:
+    counts = _counts(messages)
     total = _batch_end(counts)
     bare = total if not any(c[0] for c in counts) else _batch_end([(0, *c[1:]) for c in counts])
     return ENCAPSULATION + total, total - bare
@@ -152,12 +149,21 @@ def _walk(data: bytes) -> tuple[memoryview, int, int, list[tuple[int, int, Count
     return body, step, robot_id, spans
 
 
+def _walked_map_bytes(body: memoryview, spans: list[tuple[int, int, Counts]]) -> int:
+    """The bytes the map fragments add to a walked batch: its length less the same without."""
+    counts = [c for _, _, c in spans]
+    return len(body) - _batch_end([(0, *c[1:]) for c in counts]) if any(
+        c[0] for c in counts) else 0
+
+
 def raw_map_bytes(data: bytes) -> int:
     """The bytes map fragments add to one serialized RadioBatch (see `batch_sizes`)."""
-    return _sizes([c for _, _, c in _walk(data)[3]])[1]
+    body, _, _, spans = _walk(data)
+    return _walked_map_bytes(body, spans)
 
 
 _PAD = bytes(4)
+_HEAD = struct.Struct("<3I")           # a RadioMessage's sender, receiver, seq
 
 
 @dataclass(frozen=True, slots=True)
@@ -190,11 +196,10 @@ def split_batch(data: bytes) -> Batch:
     body, step, robot_id, spans = _walk(data)
     messages = []
     for start, end, _ in spans:
-        sender, receiver, seq = struct.unpack_from("<3I", body, start)
+        sender, receiver, seq = _HEAD.unpack_from(body, start)
         messages.append(Relayed(sender, receiver, seq, bytes(body[start:start + 12]),
                                 bytes(body[_align(start + 12, 8):end])))
-    return Batch(step, robot_id, tuple(messages), len(data),
-                 _sizes([c for _, _, c in spans])[1])
+    return Batch(step, robot_id, tuple(messages), len(data), _walked_map_bytes(body, spans))
 
 
 def with_radio(data: bytes, messages: Sequence[Relayed]) -> bytes:
@@ -212,7 +217,6 @@ def with_radio(data: bytes, messages: Sequence[Relayed]) -> bytes:
     return b"".join(out)
 
 
-_HEAD = struct.Struct("<3I")
 _MIDDLE = struct.Struct("<qB3xId3d")   # ack, stage, grid_origin, theta, q: from 8-aligned
 
 
@@ -299,8 +303,7 @@ def split_observation(data: bytes) -> tuple[bytes, list[RadioMessage]]:
         o = _align(o, 4) + 4
         for _ in range(n):                                 # neighbours: id, range, bearing, ok
             o = _align(_align(o, 4) + 4, 8) + 16 + 1
-        for size in (4, 4, 1, 1):                          # sensed: a, b, free, reachable
-            o = _read_column(body, o, {4: "i", 1: "B"}[size], size)[1]
+        o = _read_fragment(body, o, (4, 4, 1, 1))[1]      # sensed: a, b, free, reachable
         o += 1                                             # finished
         (n,) = struct.unpack_from("<I", body, _align(o, 4))
         o = _align(o, 4) + 4

@@ -227,8 +227,9 @@ def heading_spread(thetas: list[float]) -> float:
         return max((heading_difference(thetas[a], thetas[b])
                     for a in range(n) for b in range(a + 1, n)), default=0.0)
     tau = 2.0 * math.pi
-    order = sorted(range(n), key=lambda i: (6.0 * thetas[i]) % tau)
-    phis = [(6.0 * thetas[i]) % tau for i in order]
+    phi = [(6.0 * t) % tau for t in thetas]
+    order = sorted(range(n), key=phi.__getitem__)
+    phis = [phi[i] for i in order]
     best = 0.0
     for i, phi in zip(order, phis, strict=True):
         at = bisect.bisect_left(phis, (phi + math.pi) % tau)
