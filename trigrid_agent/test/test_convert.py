@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from rclpy.serialization import deserialize_message, serialize_message
 
 import trigrid_msgs.msg as tm
-from trigrid_agent import convert, messages
+from trigrid_agent import convert, messages, wire_size
 from trigrid_agent.messages import (
     MapFragment,
     MoveCommand,
@@ -58,7 +58,10 @@ def through_the_wire(msg):
 @settings(max_examples=150, deadline=None)
 @given(observation)
 def test_observation_round_trip(o):
-    assert convert.observation_from_msg(through_the_wire(convert.observation_to_msg(o))) == o
+    """The robot reads its observation from the bytes (wire_size), not through rclpy."""
+    msg = convert.observation_to_msg(o)
+    stamp = (through_the_wire(msg).header.stamp.sec, msg.header.stamp.nanosec)
+    assert wire_size.read_observation(serialize_message(msg)) == (o, [], stamp)
 
 
 @settings(max_examples=150, deadline=None)
@@ -78,9 +81,10 @@ def test_radio_batch_round_trip(step, robot_id, batch):
 @settings(max_examples=60, deadline=None)
 @given(observation, st.lists(radio, max_size=4))
 def test_an_observation_carries_the_robots_inbox(o, inbox):
-    msg = through_the_wire(convert.observation_to_msg(o, [convert.radio_to_msg(r) for r in inbox]))
-    assert convert.observation_from_msg(msg) == o
-    assert convert.radio_from_msgs(msg.radio) == inbox
+    msg = convert.observation_to_msg(o, [convert.radio_to_msg(r) for r in inbox])
+    assert convert.radio_from_msgs(through_the_wire(msg).radio) == inbox
+    stamp = (through_the_wire(msg).header.stamp.sec, msg.header.stamp.nanosec)
+    assert wire_size.read_observation(serialize_message(msg)) == (o, inbox, stamp)
 
 
 @settings(max_examples=150, deadline=None)

@@ -135,7 +135,7 @@ def test_an_outbox_encoded_by_hand_is_what_rclpy_encodes(seed):
 
 
 @pytest.mark.parametrize("seed", range(20))
-def test_a_robot_reads_its_inbox_as_rclpy_would(seed):
+def test_a_robot_reads_its_observation_as_rclpy_would(seed):
     from rclpy.serialization import deserialize_message
 
     from trigrid_agent.messages import Neighbour, Observation, SensedVertex
@@ -155,10 +155,10 @@ def test_a_robot_reads_its_inbox_as_rclpy_would(seed):
             finished=bool(rng.integers(2)),
             targets=tuple((0.5 * j, 1.0) for j in range(int(rng.integers(0, 3)))))
         sent = convert.observation_to_msg(obs, [convert.radio_to_msg(m) for m in msgs])
-        bare, inbox = wire_size.split_observation(serialize_message(sent))
-        assert inbox == msgs
-        assert deserialize_message(bare, tm.Observation) == convert.observation_to_msg(obs)
+        assert wire_size.read_observation(serialize_message(sent)) == (obs, msgs, (obs.step, 0))
+        assert convert.radio_from_msgs(deserialize_message(serialize_message(sent),
+                                                           tm.Observation).radio) == msgs
     with pytest.raises(ValueError):
-        wire_size.split_observation(serialize_message(sent)[:-2])
+        wire_size.read_observation(serialize_message(sent)[:-2])
     with pytest.raises(ValueError):
-        wire_size.split_observation(serialize_message(sent) + b"\x00" * 4)
+        wire_size.read_observation(serialize_message(sent) + b"\x00" * 4)

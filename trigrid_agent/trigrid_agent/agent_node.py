@@ -13,12 +13,12 @@ import time
 from dataclasses import fields
 
 import rclpy
+from builtin_interfaces.msg import Time as TimeMsg
 from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
@@ -104,23 +104,22 @@ class AgentNode(Node):
     def _on_obs(self, data: bytes) -> None:
         """A step starts: the observation carries the robot's radio inbox too, so one
         message wakes the robot once a step."""
-        bare, inbox = wire_size.split_observation(data)
-        m = deserialize_message(bare, tm.Observation)
-        if m.finished:
+        obs, inbox, (sec, nanosec) = wire_size.read_observation(data)
+        if obs.finished:
             self.finished = True
             return
-        if m.step <= self._last_step:
+        if obs.step <= self._last_step:
             return
         self.started = True
-        set_step(self, m.header.stamp)
+        set_step(self, TimeMsg(sec=sec, nanosec=nanosec))
         if self._ready_timer is not None:
             self._ready_timer.cancel()
             self.destroy_timer(self._ready_timer)
             self._ready_timer = None
-        reply = self.robot.step(convert.observation_from_msg(m), inbox)
-        self._last_step = m.step
+        reply = self.robot.step(obs, inbox)
+        self._last_step = obs.step
         # the outbox as its bytes: building its rclpy objects cost more than sending them
-        self._pub_out.publish(wire_size.encode_batch(m.step, self.robot_id, reply.outbox))
+        self._pub_out.publish(wire_size.encode_batch(obs.step, self.robot_id, reply.outbox))
         self._pub_state.publish(convert.status_to_msg(reply.status))  # with the move
 
 

@@ -14,7 +14,6 @@ from . import topics
 from .grid import Label
 from .messages import (
     MapFragment,
-    Neighbour,
     Observation,
     RadioMessage,
     RobotStatus,
@@ -60,23 +59,6 @@ def _sensed_msg(sensed: Sequence[SensedVertex]) -> tm.SensedVertices:
     return tm.SensedVertices(a=[s.a for s in sensed], b=[s.b for s in sensed],
                              free=[s.free for s in sensed],
                              reachable=[s.reachable for s in sensed])
-
-
-def observation_from_msg(m: tm.Observation) -> Observation:
-    return Observation(
-        step=m.step,
-        robot_id=m.robot_id,
-        x=m.position.x,
-        y=m.position.y,
-        moved=m.moved,
-        neighbours=tuple(
-            Neighbour(n.id, n.range, n.bearing, n.bearing_valid) for n in m.neighbours
-        ),
-        sensed=tuple(SensedVertex(a, b, free, reachable) for a, b, free, reachable in zip(
-            m.sensed.a, m.sensed.b, m.sensed.free, m.sensed.reachable, strict=True)),
-        finished=m.finished,
-        targets=tuple((t.x, t.y) for t in m.targets),
-    )
 
 
 def _labels(labels: Sequence[Label]) -> tuple[list[int], list[int]]:

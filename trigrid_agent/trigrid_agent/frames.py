@@ -46,31 +46,30 @@ class Frame:
         return a - self.rotation
 
 
-@dataclass(frozen=True)
 class Link:
-    """Geometry of one radio link as one end measures it, in that end's own frame."""
+    """Geometry of one radio link as one end measures it, in that end's own frame.
 
-    own: Point        # the measuring robot's own position
-    range: float      # distance to the other robot
-    bearing: float    # direction to the other robot
+    A robot builds one per neighbour and step and uses each for one message each way, so what
+    both directions need is worked out once, here (a cached_property took a lock per link)."""
 
-    @functools.cached_property
-    def _other(self) -> Point:
-        """The other robot's position in our frame: the link frame's origin."""
-        return (self.own[0] + self.range * math.cos(self.bearing),
-                self.own[1] + self.range * math.sin(self.bearing))
+    __slots__ = ("own", "range", "bearing", "_px", "_py", "_out", "_back")
 
-    @functools.cached_property
-    def _turns(self) -> tuple[float, float, float, float]:
-        """cos and sin of the sender's turn (-bearing) and the receiver's (bearing + pi)."""
-        out, back = -self.bearing, self.bearing + math.pi
-        return math.cos(out), math.sin(out), math.cos(back), math.sin(back)
+    def __init__(self, own: Point, range: float, bearing: float) -> None:
+        self.own, self.range, self.bearing = own, range, bearing
+        # the other robot's position in our frame: the link frame's origin
+        self._px = own[0] + range * math.cos(bearing)
+        self._py = own[1] + range * math.sin(bearing)
+        out, back = -bearing, bearing + math.pi   # the sender's turn, the receiver's
+        self._out = (math.cos(out), math.sin(out))
+        self._back = (math.cos(back), math.sin(back))
+
+    def __repr__(self) -> str:
+        return f"Link(own={self.own!r}, range={self.range!r}, bearing={self.bearing!r})"
 
     # Sender side: own frame -> F_(self, other); origin at the other robot.
     def encode_point(self, x: float, y: float) -> Point:
-        px, py = self._other
-        c, s, _, _ = self._turns
-        dx, dy = x - px, y - py
+        c, s = self._out
+        dx, dy = x - self._px, y - self._py
         return (c * dx - s * dy, s * dx + c * dy)
 
     def encode_angle(self, a: float) -> float:
@@ -78,7 +77,7 @@ class Link:
 
     # Receiver side: F_(other, self) -> own frame; the x axis points from the other robot to us.
     def decode_point(self, x: float, y: float) -> Point:
-        _, _, c, s = self._turns
+        c, s = self._back
         return (c * x - s * y + self.own[0], s * x + c * y + self.own[1])
 
     def decode_angle(self, a: float) -> float:

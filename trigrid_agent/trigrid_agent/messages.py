@@ -2,6 +2,11 @@
 
 The core and the direct engine pass these; the ROS nodes convert them to and from
 trigrid_msgs (convert.py) without loss, which is what makes both paths give the same run.
+
+The ones made every step (observations, radio messages, states, moves) are plain dataclasses,
+not frozen ones: a frozen dataclass sets each field through object.__setattr__, and that was a
+sixth of a direct-engine step. Nothing changes them once made. The fragments stay frozen:
+every message with no news shares one (robot.NO_MAP).
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ OPEN = 2
 VISITED = 3
 
 
-@dataclass(frozen=True)
+@dataclass
 class Neighbour:
     id: int
     range: float
@@ -26,7 +31,7 @@ class Neighbour:
     bearing_valid: bool = True
 
 
-@dataclass(frozen=True)
+@dataclass
 class SensedVertex:
     """Vertex (a, b) of the grid the robot reported last, as the world sensed it: a label
     names the vertex in any frame, so the world need not send (nor the robot snap) a point."""
@@ -41,7 +46,7 @@ class SensedVertex:
         return (self.a, self.b)
 
 
-@dataclass(frozen=True)
+@dataclass
 class Observation:
     step: int
     robot_id: int
@@ -77,7 +82,7 @@ class ValueFragment:
         return len(self.value)
 
 
-@dataclass(frozen=True)
+@dataclass
 class RadioMessage:
     """One robot-to-robot message. The grid (theta, q) is in the link frame (Remark 3.1);
     every vertex it names is a label of that grid, so nothing in it needs a shared frame."""
@@ -98,7 +103,7 @@ class RadioMessage:
     finds: ValueFragment = field(default_factory=ValueFragment)   # targets found (value 1)
 
 
-@dataclass(frozen=True)
+@dataclass
 class MoveCommand:
     step: int
     robot_id: int
@@ -109,7 +114,7 @@ class MoveCommand:
     qy: float
 
 
-@dataclass(frozen=True)
+@dataclass
 class RobotStatus:
     step: int
     robot_id: int
@@ -135,7 +140,7 @@ class RobotStatus:
                            self.qy)
 
 
-@dataclass(frozen=True)
+@dataclass
 class StepReply:
     # a robot's messages; the world node's are wire_size.Relayed, the bytes as sent: the
     # world reads only their sender, receiver and seq

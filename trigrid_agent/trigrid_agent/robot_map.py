@@ -95,10 +95,12 @@ class Ledger:
 
     def outgoing(self, record: Raises, seq: int, patience: int) -> dict[Label, int]:
         """The fragment for message `seq`, recorded as in flight until acknowledged."""
-        log = record.log
+        log, pending = record.log, self.pending
+        if len(log) == self.sent_upto and not pending:
+            return {}      # nothing new, nothing in flight (a search's finds, quiet links)
         ranges = [(self.sent_upto, len(log))] if len(log) > self.sent_upto else []
-        for s in [s for s in self.pending if seq - s >= patience]:
-            ranges += self.pending.pop(s)
+        for s in [s for s in pending if seq - s >= patience]:
+            ranges += pending.pop(s)
         self.sent_upto = len(log)
         out: dict[Label, int] = {}
         states, known = record.states, self.known

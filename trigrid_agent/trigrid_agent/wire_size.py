@@ -26,7 +26,14 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import NamedTuple
 
-from .messages import MapFragment, RadioMessage, ValueFragment
+from .messages import (
+    MapFragment,
+    Neighbour,
+    Observation,
+    RadioMessage,
+    SensedVertex,
+    ValueFragment,
+)
 
 ENCAPSULATION = 4      # CDR header: representation id and options
 _POINT = 24            # geometry_msgs/Point: three float64
@@ -261,8 +268,14 @@ def _read_column(body: memoryview, o: int, code: str, size: int) -> tuple[tuple[
     return struct.unpack_from(f"<{n}{code}", body, o + 4), o + 4 + size * n
 
 
+_EMPTY = struct.Struct("<3I")          # an empty fragment: its three columns' lengths, all 0
+
+
 def _read_labelled(body: memoryview, o: int, code: str, size: int
                    ) -> tuple[tuple[tuple[int, int], ...], tuple[int, ...], int]:
+    o = _align(o, 4)
+    if not any(_EMPTY.unpack_from(body, o)):   # most are (visits, edges, finds)
+        return (), (), o + 12
     a, o = _read_column(body, o, "i", 4)
     b, o = _read_column(body, o, "i", 4)
     values, o = _read_column(body, o, code, size)
@@ -288,30 +301,60 @@ def _decode_message(body: memoryview, o: int) -> tuple[RadioMessage, int]:
                         MapFragment(labels, state), target, *fragments), o
 
 
-def split_observation(data: bytes) -> tuple[bytes, list[RadioMessage]]:
-    """A serialized Observation as (the same with an empty radio, its radio inbox decoded):
-    what `convert.radio_from_msgs(deserialize_message(data, Observation).radio)` gives,
-    without building the inbox's rclpy objects. A ValueError if it is not an Observation."""
+# a Neighbour (id, range, bearing, bearing_valid) by where its id falls modulo 8
+_NEIGHBOUR = {0: struct.Struct("<I4x2d?"), 4: struct.Struct("<I2d?")}
+_STAMP = struct.Struct("<iI")          # builtin_interfaces/Time: sec, nanosec
+
+
+class Received(NamedTuple):
+    observation: Observation
+    inbox: list[RadioMessage]
+    stamp: tuple[int, int]   # the header's stamp (sec, nanosec): the step clock
+
+
+def read_observation(data: bytes) -> Received:
+    """A serialized Observation as the core's: what `convert.observation_from_msg` and
+    `convert.radio_from_msgs` would make of `deserialize_message(data, Observation)`, without
+    building its rclpy objects (with 50 robots in range, its Neighbours and the inbox were
+    most of what a robot's step cost). A ValueError if it is not an Observation."""
     if len(data) < ENCAPSULATION + 8 or data[1] != 1:
         raise ValueError("not a little-endian CDR Observation")
     body = memoryview(data)[ENCAPSULATION:]
     try:
+        stamp = _STAMP.unpack_from(body, 0)
         (n,) = struct.unpack_from("<I", body, 8)          # header: stamp, then frame_id
-        o = _align(12 + n, 4) + 8                          # step, robot_id
-        o = _align(o, 8) + 24 + 1                          # position, moved
-        (n,) = struct.unpack_from("<I", body, _align(o, 4))
-        o = _align(o, 4) + 4
-        for _ in range(n):                                 # neighbours: id, range, bearing, ok
-            o = _align(_align(o, 4) + 4, 8) + 16 + 1
-        o = _read_fragment(body, o, (4, 4, 1, 1))[1]      # sensed: a, b, free, reachable
-        o += 1                                             # finished
-        (n,) = struct.unpack_from("<I", body, _align(o, 4))
-        o = _align(o, 4) + 4
-        for _ in range(n):                                 # targets
-            o = _align(o, 8) + 24
-        at = _align(o, 4)
-        (n,) = struct.unpack_from("<I", body, at)
-        o, inbox = at + 4, []
+        o = _align(12 + n, 4)
+        step, robot_id = struct.unpack_from("<2I", body, o)
+        o = _align(o + 8, 8)
+        x, y, _z, moved = struct.unpack_from("<3d?", body, o)
+        o += 25
+        o = _align(o, 4)
+        (n,) = struct.unpack_from("<I", body, o)
+        o += 4
+        neighbours = []
+        for _ in range(n):
+            o = _align(o, 4)
+            layout = _NEIGHBOUR[o % 8]
+            neighbours.append(Neighbour(*layout.unpack_from(body, o)))
+            o += layout.size
+        a, o = _read_column(body, o, "i", 4)
+        b, o = _read_column(body, o, "i", 4)
+        free, o = _read_column(body, o, "?", 1)
+        reachable, o = _read_column(body, o, "?", 1)
+        if not len(a) == len(b) == len(free) == len(reachable):
+            raise ValueError("the sensed vertices' columns differ in length")
+        (finished,) = struct.unpack_from("<?", body, o)
+        o = _align(o + 1, 4)
+        (n,) = struct.unpack_from("<I", body, o)
+        o += 4
+        targets = []
+        for _ in range(n):
+            o = _align(o, 8)
+            targets.append(struct.unpack_from("<2d", body, o))
+            o += 24
+        o = _align(o, 4)
+        (n,) = struct.unpack_from("<I", body, o)
+        o, inbox = o + 4, []
         for _ in range(n):
             m, o = _decode_message(body, _align(o, 4))
             inbox.append(m)
@@ -319,4 +362,7 @@ def split_observation(data: bytes) -> tuple[bytes, list[RadioMessage]]:
         raise ValueError(f"an Observation cut short: {e}") from None
     if o != len(body):
         raise ValueError(f"an Observation of {o} bytes, not {len(body)}")
-    return bytes(data[:ENCAPSULATION + at]) + _PAD, inbox
+    sensed = tuple(map(SensedVertex, a, b, free, reachable))
+    obs = Observation(step, robot_id, x, y, moved, tuple(neighbours), sensed, finished,
+                      tuple(targets))
+    return Received(obs, inbox, stamp)

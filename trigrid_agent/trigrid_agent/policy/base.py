@@ -17,8 +17,8 @@ from ..grid import Grid, Label, Point
 from ..robot_map import RobotMap
 
 
-@dataclass(frozen=True)
-class View:
+@dataclass
+class View:  # made every robot step: not frozen (see messages.py)
     here: Label
     candidates: tuple[Label, ...]        # free neighbours with a free edge: aleph(p)
     robot_map: RobotMap
