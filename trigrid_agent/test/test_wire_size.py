@@ -6,8 +6,16 @@ import numpy as np
 import pytest
 from rclpy.serialization import serialize_message
 
-from trigrid_agent import convert, wire_size
-from trigrid_agent.messages import MapFragment, RadioMessage, ValueFragment
+from trigrid_agent import convert, topics, wire_size
+from trigrid_agent.messages import (
+    MapFragment,
+    Neighbour,
+    Observation,
+    RadioMessage,
+    RobotStatus,
+    SensedVertex,
+    ValueFragment,
+)
 
 
 def labels(rng: np.random.Generator, n: int) -> tuple[tuple[int, int], ...]:
@@ -98,18 +106,77 @@ def test_a_relayed_message_reaches_its_receiver_as_sent(seed):
             tuple(Neighbour(j, 1.0, 0.5, True) for j in range(int(rng.integers(0, 3)))),
             tuple(SensedVertex(j, -j, bool(j % 2), True) for j in range(int(rng.integers(0, 5)))),
             targets=tuple((0.5 * j, 1.0) for j in range(k)))
-        spliced = wire_size.with_radio(serialize_message(convert.observation_to_msg(obs)),
-                                       batch.messages)
+        spliced = wire_size.encode_observation(obs, topics.odom_frame(robot), batch.messages)
         sent = convert.observation_to_msg(obs, [convert.radio_to_msg(m) for m in msgs])
         assert len(spliced) == len(serialize_message(sent))
         assert deserialize_message(spliced, tm.Observation) == sent
 
 
-def test_splicing_refuses_what_does_not_end_in_an_empty_sequence():
+@pytest.mark.parametrize("seed", range(20))
+def test_an_observation_encoded_by_hand_is_what_rclpy_encodes(seed):
+    """Every field at every offset: frame names of each length modulo 8, and neighbours and
+    targets after fields of each length."""
+    from rclpy.serialization import deserialize_message
+
+    from trigrid_msgs import msg as tm
+
+    rng = np.random.default_rng(400 + seed)
+    for _ in range(10):
+        obs = random_observation(rng)
+        frame = "f" * int(rng.integers(0, 12))
+        data = wire_size.encode_observation(obs, frame)
+        sent = convert.observation_to_msg(obs)
+        sent.header.frame_id = frame
+        assert len(data) == len(serialize_message(sent))
+        assert deserialize_message(data, tm.Observation) == sent
+    with pytest.raises(ValueError):
+        wire_size.encode_observation(Observation(1, 1, 0.0, 0.0, False, (Neighbour(-1, 1.0, 0.0),)),
+                                     "f")
+
+
+def random_observation(rng: np.random.Generator) -> Observation:
+    return Observation(
+        int(rng.integers(0, 2**31)), int(rng.integers(1, 200)), float(rng.normal()),
+        float(rng.normal()), bool(rng.integers(2)),
+        tuple(Neighbour(j, float(rng.uniform(0, 3)), float(rng.normal()), bool(j % 3))
+              for j in range(int(rng.integers(0, 4)))),
+        tuple(SensedVertex(int(rng.integers(-99, 99)), -j, bool(j % 2), bool(j % 3))
+              for j in range(int(rng.integers(0, 7)))),
+        finished=bool(rng.integers(2)),
+        targets=tuple((0.5 * j, 1.0) for j in range(int(rng.integers(0, 3)))))
+
+
+def random_status(rng: np.random.Generator) -> RobotStatus:
+    u32 = lambda: int(rng.integers(0, 2**32))
+    return RobotStatus(u32(), u32(), int(rng.integers(0, 3)), bool(rng.integers(2)),
+                       float(rng.normal()), float(rng.normal()), float(rng.normal()),
+                       float(rng.normal()), float(rng.normal()), u32(), u32(), u32(), u32(),
+                       "p" * int(rng.integers(0, 12)), u32())
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_a_state_on_the_wire_is_what_rclpy_makes_of_it(seed):
+    from rclpy.serialization import deserialize_message
+
+    from trigrid_msgs import msg as tm
+
+    rng = np.random.default_rng(500 + seed)
+    for _ in range(10):
+        s = random_status(rng)
+        data = wire_size.encode_status(s)
+        assert len(data) == len(serialize_message(convert.status_to_msg(s)))
+        assert deserialize_message(data, tm.RobotState) == convert.status_to_msg(s)
+        assert wire_size.read_status(serialize_message(convert.status_to_msg(s))) == s
+    nul = 4 + 92 + 4 + len(s.policy)        # the policy string's terminating byte
+    for bad in (data[:-2], data + bytes(4), data[:nul] + b"x" + data[nul + 1:]):
+        with pytest.raises(ValueError):   # cut short, too long, a policy with no end
+            wire_size.read_status(bad)
+    with pytest.raises(ValueError):
+        wire_size.encode_status(RobotStatus(-1, 1, 1, False, 0.0, 0.0, 0.0, 0.0, 0.0))
+
+
+def test_a_relayed_batch_must_be_whole():
     data = wire(3, 1, [random_message(np.random.default_rng(0), 3, True)])
-    for bad in (b"\x00\x01\x00\x00\x01\x00\x00\x00", b"\x00\x00\x00\x00\x00\x00\x00\x00"):
-        with pytest.raises(ValueError):     # a sequence of one; big-endian
-            wire_size.with_radio(bad, wire_size.split_batch(data).messages)
     with pytest.raises(ValueError):
         wire_size.split_batch(data[:-4])
 

@@ -24,7 +24,7 @@ from rclpy.utilities import remove_ros_args
 
 from trigrid_msgs import msg as tm
 
-from . import convert, executors, topics, wire_size
+from . import executors, topics, wire_size
 from .messages import RobotStatus
 from .parameters import declare, declare_all
 from .robot import Robot, RobotParams
@@ -96,7 +96,7 @@ class AgentNode(Node):
                 self.get_logger().warning(f"no reader of {', '.join(unmatched)} after "
                                           f"{UNMATCHED_AFTER:.0f} s")
             return
-        self._pub_state.publish(convert.status_to_msg(
+        self._pub_state.publish(wire_size.encode_status(
             RobotStatus(0, self.robot_id, tm.RobotState.READY, False, 0.0, 0.0, 0.0, 0.0, 0.0,
                         policy=self.robot.params.policy)
         ))
@@ -120,7 +120,7 @@ class AgentNode(Node):
         self._last_step = obs.step
         # the outbox as its bytes: building its rclpy objects cost more than sending them
         self._pub_out.publish(wire_size.encode_batch(obs.step, self.robot_id, reply.outbox))
-        self._pub_state.publish(convert.status_to_msg(reply.status))  # with the move
+        self._pub_state.publish(wire_size.encode_status(reply.status))  # with the move
 
 
 WORLD_GONE_S = 3.0      # no world on our topics for this long after the start: exit

@@ -1,22 +1,25 @@
-"""Radio messages on the wire without rclpy: the exact size of a robot's outbox (a
-trigrid_msgs/RadioBatch), and its messages handed on to their receivers unopened.
+"""A step's messages as CDR bytes, without rclpy: the exact size of a robot's outbox (a
+trigrid_msgs/RadioBatch), its messages handed on to their receivers unopened, and the
+observations and states that the world and the robots exchange every step.
 
 The radio budget is counted by the pure world model, which both engines share, so it cannot
 call rclpy's serializer. This mirrors the layout rclpy's CDR serializer gives RadioBatch
 (a 4-byte encapsulation header, then little-endian XCDR1 with each field aligned to its own
 size, counted from the end of the header), so the direct engine and the ROS path report the
-same bytes; trigrid_agent/test/test_wire_size.py pins it against
-rclpy.serialization.serialize_message.
+same bytes; trigrid_agent/test/test_wire_size.py pins every function here against
+rclpy.serialization.
 
 `raw_map_bytes` reads the same layout from a serialized batch, so `inspect` can say how much
 of a recording's radio traffic was map fragments without decoding every message.
 
-`split_batch` and `with_radio` let the world node relay a message as the bytes its sender
-sent: decoding a RadioMessage into rclpy objects (a MapFragment and three ValueFragments,
-each built twice) and encoding it again into the receiver's Observation was the larger part
-of the world's work at 50 robots. A RadioMessage's layout depends on where it starts only
-through the padding before `ack`, the one 8-aligned field that does not follow another.
-"""
+`split_batch` and `encode_observation` let the world node relay a message as the bytes its
+sender sent: decoding a RadioMessage into rclpy objects (a MapFragment and three
+ValueFragments, each built twice) and encoding it again into the receiver's Observation was
+the larger part of the world's work at 50 robots. A RadioMessage's layout depends on where it
+starts only through the padding before `ack`, the one 8-aligned field that does not follow
+another. `encode_batch`, `read_observation`, `encode_status` and `read_status` do the same for
+the rest of a step: with many robots in range, rclpy's objects (a Neighbour per robot heard)
+cost more to build and read than the bytes."""
 
 from __future__ import annotations
 
@@ -31,6 +34,7 @@ from .messages import (
     Neighbour,
     Observation,
     RadioMessage,
+    RobotStatus,
     SensedVertex,
     ValueFragment,
 )
@@ -209,21 +213,6 @@ def split_batch(data: bytes) -> Batch:
     return Batch(step, robot_id, tuple(messages), len(data), _walked_map_bytes(body, spans))
 
 
-def with_radio(data: bytes, messages: Sequence[Relayed]) -> bytes:
-    """`data`, a serialized message whose last field is an empty RadioMessage[] (an
-    Observation's `radio`), with that field holding `messages`: what rclpy would serialize,
-    up to the padding bytes' values, which CDR leaves unspecified."""
-    if len(data) < ENCAPSULATION + 4 or data[1] != 1 or data[-4:] != _PAD:
-        raise ValueError("not a little-endian CDR message ending in an empty sequence")
-    out = [data[:-4], struct.pack("<I", len(messages))]
-    o = len(data) - ENCAPSULATION
-    for m in messages:
-        b = m.at(o)
-        out.append(b)
-        o += len(b)
-    return b"".join(out)
-
-
 _MIDDLE = struct.Struct("<qB3xId3d")   # ack, stage, grid_origin, theta, q: from 8-aligned
 
 
@@ -366,3 +355,98 @@ def read_observation(data: bytes) -> Received:
     obs = Observation(step, robot_id, x, y, moved, tuple(neighbours), sensed, finished,
                       tuple(targets))
     return Received(obs, inbox, stamp)
+
+
+def _pad(out: bytearray, size: int) -> None:
+    """Align the next field to `size` bytes of the CDR body (which starts 4 bytes in)."""
+    out += bytes(-(len(out) - ENCAPSULATION) % size)
+
+
+def encode_observation(o: Observation, frame_id: str, radio: Sequence[Relayed] = ()
+                       ) -> bytes:
+    """What rclpy would serialize of `convert.observation_to_msg(o, radio)`, whose header
+    names `frame_id` (up to the
+    padding bytes' values, which CDR leaves unspecified), with each radio message the bytes
+    its sender sent (`Relayed`), without building rclpy objects: a robot with 50 in range
+    hears a Neighbour each, and the world builds every robot's observation every step."""
+    out = bytearray(b"\x00\x01\x00\x00")
+    name = frame_id.encode() + b"\x00"
+    try:
+        out += struct.pack("<iII", o.step, 0, len(name))   # header: stamp, frame_id
+        out += name
+        _pad(out, 4)
+        out += struct.pack("<2I", o.step, o.robot_id)
+        _pad(out, 8)
+        out += struct.pack("<3d?", o.x, o.y, 0.0, o.moved)
+        _pad(out, 4)
+        out += struct.pack("<I", len(o.neighbours))
+        for n in o.neighbours:
+            _pad(out, 4)
+            out += _NEIGHBOUR[(len(out) - ENCAPSULATION) % 8].pack(
+                n.id, n.range, n.bearing, n.bearing_valid)
+        sensed = o.sensed
+        _column(out, "i", [s.a for s in sensed])
+        _column(out, "i", [s.b for s in sensed])
+        _column(out, "?", [s.free for s in sensed])
+        _column(out, "?", [s.reachable for s in sensed])
+        out.append(bool(o.finished))
+        _pad(out, 4)
+        out += struct.pack("<I", len(o.targets))
+        for x, y in o.targets:
+            _pad(out, 8)
+            out += struct.pack("<3d", x, y, 0.0)
+        _pad(out, 4)
+        out += struct.pack("<I", len(radio))
+    except struct.error as e:
+        raise ValueError(f"an observation that does not fit its fields: {e}") from None
+    o_ = len(out) - ENCAPSULATION
+    for m in radio:
+        b = m.at(o_)
+        out += b
+        o_ += len(b)
+    return bytes(out)
+
+
+# RobotState up to its policy string: step, robot_id, stage, grid_origin, stopped, the grid
+# (theta, q), the position, known, visited and open vertices (the body starts 8-aligned)
+_STATE = struct.Struct("<2IB3xI?7xd3d3d3I")
+
+
+def encode_status(s: RobotStatus) -> bytes:
+    """What rclpy would serialize of `convert.status_to_msg(s)` (up to the padding bytes): a
+    robot sends one a step, and the world takes one from every robot."""
+    name = s.policy.encode() + b"\x00"
+    try:
+        out = bytearray(b"\x00\x01\x00\x00")
+        out += _STATE.pack(s.step, s.robot_id, s.stage, s.origin, s.stopped, s.theta, s.qx,
+                           s.qy, 0.0, s.x, s.y, 0.0, s.known, s.visited, s.open)
+        out += struct.pack("<I", len(name)) + name
+        _pad(out, 4)
+        out += struct.pack("<I", s.targets_known)
+    except struct.error as e:
+        raise ValueError(f"a state that does not fit its fields: {e}") from None
+    return bytes(out)
+
+
+def read_status(data: bytes) -> RobotStatus:
+    """`convert.status_from_msg(deserialize_message(data, RobotState))` without rclpy's
+    objects; a ValueError if it is not a RobotState."""
+    if len(data) < ENCAPSULATION + _STATE.size + 8 or data[1] != 1:
+        raise ValueError("not a little-endian CDR RobotState")
+    body = memoryview(data)[ENCAPSULATION:]
+    try:
+        (step, robot_id, stage, origin, stopped, theta, qx, qy, _, x, y, _, known, visited,
+         open_) = _STATE.unpack_from(body, 0)
+        o = _STATE.size
+        (n,) = struct.unpack_from("<I", body, o)
+        if n < 1 or body[o + 3 + n] != 0:
+            raise ValueError("a RobotState whose policy is no string")
+        policy = bytes(body[o + 4:o + 3 + n]).decode()
+        o = _align(o + 4 + n, 4)
+        (targets_known,) = struct.unpack_from("<I", body, o)
+    except (struct.error, IndexError, UnicodeDecodeError) as e:
+        raise ValueError(f"a RobotState cut short: {e}") from None
+    if o + 4 != len(body):
+        raise ValueError(f"a RobotState of {o + 4} bytes, not {len(body)}")
+    return RobotStatus(step, robot_id, stage, stopped, theta, qx, qy, x, y, known, visited,
+                       open_, origin, policy, targets_known)

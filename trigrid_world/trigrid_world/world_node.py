@@ -22,11 +22,11 @@ from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import serialize_message
 from rclpy.signals import SignalHandlerOptions
 
 from trigrid_agent import convert, executors, topics, wire_size
-from trigrid_agent.messages import StepReply
+from trigrid_agent.messages import RobotStatus, StepReply
 from trigrid_agent.parameters import declare, declare_all
 from trigrid_agent.signals import StopSignal
 from trigrid_agent.step_clock import follow_step_clock, set_step
@@ -129,7 +129,7 @@ class WorldNode(Node):
             if name in incoming:
                 i, kind = incoming[name]
                 self._subs[name] = self.create_subscription(
-                    mtype, name, self._receiver(i, kind, name, mtype), qos, raw=True)
+                    mtype, name, self._receiver(i, kind, name), qos, raw=True)
             else:
                 self._pubs[name] = self.create_publisher(mtype, name, qos)
         port = int(self.get_parameter("live_port").value)
@@ -151,12 +151,12 @@ class WorldNode(Node):
         if self.live is not None:
             self.live.log(name, data, self.world.k)
 
-    def _receiver(self, i: int, kind: str, name: str, mtype: type) -> Callable[[bytes], None]:
+    def _receiver(self, i: int, kind: str, name: str) -> Callable[[bytes], None]:
         def callback(data: bytes) -> None:
             self.bag.write(name, data)
             # an outbox is relayed as its sender sent it: split into messages, not decoded
             msg = (wire_size.split_batch(data) if kind == "outbox"
-                   else deserialize_message(data, mtype))
+                   else wire_size.read_status(data))
             if kind == "state" and msg.stage == tm.RobotState.READY:
                 if msg.policy != self.params.policy:
                     self._wrong_policy_ready(i, msg.policy)
@@ -245,9 +245,9 @@ class WorldNode(Node):
         self._step_started = time.monotonic()
         self.world.sense_ahead(sorted(self.world.live))
         for i in sorted(self.world.live):
-            obs = serialize_message(convert.observation_to_msg(self.world.observation(i)))
-            self._send_bytes(topics.observation(i, self.ns[i]),
-                             wire_size.with_radio(obs, self.world.inbox(i)))  # type: ignore[arg-type]
+            obs = wire_size.encode_observation(self.world.observation(i), topics.odom_frame(i),
+                                               self.world.inbox(i))  # type: ignore[arg-type]
+            self._send_bytes(topics.observation(i, self.ns[i]), obs)
 
     def _maybe_advance(self) -> None:
         # robots lost this step may have answered, so a full count is the check itself
@@ -257,7 +257,7 @@ class WorldNode(Node):
         replies = {}
         for i, r in self._replies.items():
             if i in self.world.live:
-                status = convert.status_from_msg(r["state"])  # type: ignore[arg-type]
+                status: RobotStatus = r["state"]  # type: ignore[assignment]
                 batch: wire_size.Batch = r["outbox"]  # type: ignore[assignment]
                 replies[i] = StepReply(batch.messages, status,  # type: ignore[arg-type]
                                        wire=(batch.size, batch.map_bytes))
