@@ -118,14 +118,21 @@ def batch_sizes(messages: Sequence[RadioMessage]) -> tuple[int, int]:
     return ENCAPSULATION + total, total - bare
 
 
+_EMPTY = struct.Struct("<3I")          # an empty fragment: its three columns' lengths, all 0
+
+
 def _count_at(body: memoryview, offset: int) -> int:
     """The length of the sequence whose length field is the next 4-aligned word."""
     (n,) = struct.unpack_from("<I", body, _align(offset, 4))
     return n
 
 
-def _read_fragment(body: memoryview, offset: int, columns: tuple[int, ...]) -> tuple[int, int]:
+def _read_fragment(body: memoryview, offset: int, columns: tuple[int, int, int]
+                   ) -> tuple[int, int]:
     """(vertices, end) of the fragment at `offset`; its columns must agree on the count."""
+    offset = _align(offset, 4)
+    if not any(_EMPTY.unpack_from(body, offset)):   # most are (visits, edges, finds)
+        return 0, offset + 12
     n = _count_at(body, offset)
     for i, size in enumerate(columns):
         if i and _count_at(body, offset) != n:
@@ -255,9 +262,6 @@ def _read_column(body: memoryview, o: int, code: str, size: int) -> tuple[tuple[
     o = _align(o, 4)
     (n,) = struct.unpack_from("<I", body, o)
     return struct.unpack_from(f"<{n}{code}", body, o + 4), o + 4 + size * n
-
-
-_EMPTY = struct.Struct("<3I")          # an empty fragment: its three columns' lengths, all 0
 
 
 def _read_labelled(body: memoryview, o: int, code: str, size: int
