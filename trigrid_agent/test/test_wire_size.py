@@ -85,7 +85,6 @@ def test_a_relayed_message_reaches_its_receiver_as_sent(seed):
     into an observation at whatever offset, it decodes to what rclpy would have sent."""
     from rclpy.serialization import deserialize_message
 
-    from trigrid_agent.messages import Neighbour, Observation, SensedVertex
     from trigrid_msgs import msg as tm
 
     rng = np.random.default_rng(100 + seed)
@@ -205,22 +204,13 @@ def test_an_outbox_encoded_by_hand_is_what_rclpy_encodes(seed):
 def test_a_robot_reads_its_observation_as_rclpy_would(seed):
     from rclpy.serialization import deserialize_message
 
-    from trigrid_agent.messages import Neighbour, Observation, SensedVertex
     from trigrid_msgs import msg as tm
 
     rng = np.random.default_rng(300 + seed)
     for _ in range(10):
         msgs = [random_message(rng, int(rng.choice([0, 1, 2, 3, 17])), bool(rng.integers(2)))
                 for _ in range(int(rng.integers(0, 6)))]
-        obs = Observation(
-            int(rng.integers(0, 2**31)), int(rng.integers(1, 200)), float(rng.normal()),
-            float(rng.normal()), bool(rng.integers(2)),
-            tuple(Neighbour(j, float(rng.uniform(0, 3)), float(rng.normal()), bool(j % 3))
-                  for j in range(int(rng.integers(0, 4)))),
-            tuple(SensedVertex(int(rng.integers(-99, 99)), -j, bool(j % 2), bool(j % 3))
-                  for j in range(int(rng.integers(0, 7)))),
-            finished=bool(rng.integers(2)),
-            targets=tuple((0.5 * j, 1.0) for j in range(int(rng.integers(0, 3)))))
+        obs = random_observation(rng)
         sent = convert.observation_to_msg(obs, [convert.radio_to_msg(m) for m in msgs])
         assert wire_size.read_observation(serialize_message(sent)) == (obs, msgs, (obs.step, 0))
         assert convert.radio_from_msgs(deserialize_message(serialize_message(sent),
