@@ -45,5 +45,18 @@
         </builtin>
       </rtps>
     </participant>
+    <!-- A reliable writer learns of a sample the reader missed (a UDP datagram the kernel
+         dropped: with 50 robot processes on 2 cores their receive buffers overflow now and
+         then) only at its next heartbeat, 3 s by default: at 50 robots a run had one to five
+         steps of 1.9-3.0 s, the whole team waiting for one robot's message (a run of 100, more
+         than half its steps). -->
+    <data_writer profile_name="trigrid_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>100000000</nanosec>
+        </heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>

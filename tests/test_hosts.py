@@ -280,6 +280,24 @@ def test_a_run_is_refused_when_one_host_would_have_more_participants_than_discov
         assert f"<maxInitialPeersRange>{MAX_PARTICIPANTS}</maxInitialPeersRange>" in text
 
 
+def test_every_writer_resends_a_missed_sample_within_a_tenth_of_a_second():
+    """A datagram the kernel drops is resent at the writer's next heartbeat, and the whole
+    team waits for it: with Fast DDS's default of 3 s, 54 of the 93 steps of a 100-robot run
+    took 1.8-3.9 s. Both profiles give every writer 100 ms."""
+    import xml.etree.ElementTree as ET
+
+    ns = {"d": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+    for text in ((ROOT / "config" / "fastdds_loopback.xml").read_text(),
+                 PROFILE.format(address="192.0.2.1")):
+        root = ET.fromstring(text.encode())
+        writers = root.findall("d:profiles/d:data_writer", ns)
+        assert [w.get("is_default_profile") for w in writers] == ["true"]
+        period = writers[0].find("d:times/d:heartbeatPeriod", ns)
+        assert period is not None
+        seconds = int(period.find("d:sec", ns).text) + int(period.find("d:nanosec", ns).text) / 1e9
+        assert 0 < seconds <= 0.1
+
+
 def test_trigrid_agent_refuses_more_robot_processes_than_discovery_reaches(
         tmp_path, monkeypatch, capsys):
     """In-process, with no process allowed to start: a regression must not leave 121

@@ -44,6 +44,15 @@ PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
         <useBuiltinTransports>false</useBuiltinTransports>
       </rtps>
     </participant>
+    <!-- a missed sample is resent at the writer's next heartbeat: 3 s by default -->
+    <data_writer profile_name="trigrid_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>100000000</nanosec>
+        </heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>
 """
