@@ -72,7 +72,7 @@ class AgentNode(Node):
         q = topics.STEP_QOS
         self._pub_out = self.create_publisher(tm.RadioBatch, topics.OUTBOX, q)
         self._pub_state = self.create_publisher(tm.RobotState, topics.STATE, q)
-        # taken as bytes: the inbox is decoded straight into the core's messages
+        # taken as bytes: read straight into the core's messages (wire_size)
         self._sub_obs = self.create_subscription(tm.Observation, topics.OBSERVATION,
                                                  self._on_obs, q, raw=True)
         # Announce readiness until the world starts the clock.

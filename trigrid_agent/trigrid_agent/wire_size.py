@@ -223,8 +223,13 @@ def split_batch(data: bytes) -> Batch:
 _MIDDLE = struct.Struct("<qB3xId3d")   # ack, stage, grid_origin, theta, q: from 8-aligned
 
 
+def _pad(out: bytearray, size: int) -> None:
+    """Align the next field to `size` bytes of the CDR body (which starts 4 bytes in)."""
+    out += bytes(-(len(out) - ENCAPSULATION) % size)
+
+
 def _column(out: bytearray, code: str, values: Sequence[int]) -> None:
-    out += bytes(-len(out) % 4)        # (the body starts 4 bytes in: 4-aligned is aligned)
+    _pad(out, 4)
     out += struct.pack(f"<I{len(values)}{code}", len(values), *values)
 
 
@@ -244,12 +249,12 @@ def encode_batch(step: int, robot_id: int, messages: Sequence[RadioMessage]) -> 
         out += _HEAD.pack(step, robot_id, len(messages))
         for m in messages:
             out += _HEAD.pack(m.sender, m.receiver, m.seq)
-            out += bytes(-(len(out) - ENCAPSULATION) % 8)
+            _pad(out, 8)
             out += _MIDDLE.pack(m.ack, m.stage, m.origin, m.theta, m.qx, m.qy, 0.0)
             _fragment_into(out, m.map.labels, m.map.state, "B")
             t = m.target
             out.append(t is not None)                    # has_target: a byte where it falls
-            out += bytes(-len(out) % 4)
+            _pad(out, 4)
             out += struct.pack("<ii", *(t if t is not None else (0, 0)))
             for f in (m.visits, m.edges, m.finds):
                 _fragment_into(out, f.labels, f.value, "I")
@@ -306,10 +311,11 @@ class Received(NamedTuple):
 
 
 def read_observation(data: bytes) -> Received:
-    """A serialized Observation as the core's: what `convert.observation_from_msg` and
-    `convert.radio_from_msgs` would make of `deserialize_message(data, Observation)`, without
-    building its rclpy objects (with 50 robots in range, its Neighbours and the inbox were
-    most of what a robot's step cost). A ValueError if it is not an Observation."""
+    """A serialized Observation as the core's Observation, its radio inbox and its header's
+    stamp: the inverse of `encode_observation` (and of `convert.observation_to_msg`, through
+    rclpy's serializer), without building rclpy objects (with 50 robots in range, its
+    Neighbours and the inbox were a large part of a robot's step). A ValueError if it is not
+    an Observation."""
     if len(data) < ENCAPSULATION + 8 or data[1] != 1:
         raise ValueError("not a little-endian CDR Observation")
     body = memoryview(data)[ENCAPSULATION:]
@@ -361,18 +367,13 @@ def read_observation(data: bytes) -> Received:
     return Received(obs, inbox, stamp)
 
 
-def _pad(out: bytearray, size: int) -> None:
-    """Align the next field to `size` bytes of the CDR body (which starts 4 bytes in)."""
-    out += bytes(-(len(out) - ENCAPSULATION) % size)
-
-
 def encode_observation(o: Observation, frame_id: str, radio: Sequence[Relayed] = ()
                        ) -> bytes:
-    """What rclpy would serialize of `convert.observation_to_msg(o, radio)`, whose header
-    names `frame_id` (up to the
-    padding bytes' values, which CDR leaves unspecified), with each radio message the bytes
-    its sender sent (`Relayed`), without building rclpy objects: a robot with 50 in range
-    hears a Neighbour each, and the world builds every robot's observation every step."""
+    """What rclpy would serialize of `convert.observation_to_msg(o, radio)` with `frame_id`
+    in its header (up to the padding bytes' values, which CDR leaves unspecified), each radio
+    message the bytes its sender sent (`Relayed`), without building rclpy objects: a robot
+    with 50 in range hears a Neighbour each, and the world builds every robot's observation
+    every step."""
     out = bytearray(b"\x00\x01\x00\x00")
     name = frame_id.encode() + b"\x00"
     try:

@@ -231,8 +231,8 @@ def heading_spread(thetas: list[float]) -> float:
     order = sorted(range(n), key=phi.__getitem__)
     phis = [phi[i] for i in order]
     best = 0.0
-    for i, phi in zip(order, phis, strict=True):
-        at = bisect.bisect_left(phis, (phi + math.pi) % tau)
+    for i, p in zip(order, phis, strict=True):
+        at = bisect.bisect_left(phis, (p + math.pi) % tau)
         for j in (order[(at - 1) % n], order[at % n]):
             a, b = min(i, j), max(i, j)    # as the pairs are taken in order: a - b rounds
             best = max(best, heading_difference(thetas[a], thetas[b]))
