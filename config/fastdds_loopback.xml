@@ -22,6 +22,12 @@
              A participant whose id is out of the range is never announced to: at 100 robot
              processes the world, started last, took id 100 while the range was 100. -->
         <maxInitialPeersRange>120</maxInitialPeersRange>
+        <!-- Every socket DDS reads from may queue 4 MiB of datagrams (the kernel caps this
+             at net.core.rmem_max, 4 MiB on the machines trigrid is measured on; 208 KiB is
+             its default elsewhere). With the OS default of 208 KiB, 50 robot processes on 2
+             cores overflowed receive buffers some 30 times a step, each loss waiting for a
+             heartbeat (below): 50.2-52.6 ms a step, with 4 MiB 41.8-48.7 and no loss. -->
+        <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="trigrid_loopback" is_default_profile="true">

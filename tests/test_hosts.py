@@ -298,6 +298,21 @@ def test_every_writer_resends_a_missed_sample_within_a_tenth_of_a_second():
         assert 0 < seconds <= 0.1
 
 
+def test_every_dds_socket_may_queue_4_mib_in_both_profiles():
+    """With the OS default of 208 KiB, 50 robot processes on 2 cores overflowed receive
+    buffers some 30 times a step (config/fastdds_loopback.xml); both profiles ask for 4 MiB."""
+    import xml.etree.ElementTree as ET
+
+    ns = {"d": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+    for text in ((ROOT / "config" / "fastdds_loopback.xml").read_text(),
+                 PROFILE.format(address="192.0.2.1")):
+        root = ET.fromstring(text.encode())
+        transports = root.findall("d:profiles/d:transport_descriptors/d:transport_descriptor",
+                                  ns)
+        assert [t.findtext("d:receiveBufferSize", namespaces=ns) for t in transports] == [
+            str(4 << 20)]
+
+
 def test_trigrid_agent_refuses_more_robot_processes_than_discovery_reaches(
         tmp_path, monkeypatch, capsys):
     """In-process, with no process allowed to start: a regression must not leave 121

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import socket
 import subprocess
 import time
 from pathlib import Path
@@ -44,21 +45,22 @@ def test_two_runs_at_once_do_not_hear_each_other(tmp_path):
     assert len(domains) == 2
 
 
-def _udp_sockets_of(pid: int) -> list[str]:
-    inodes = set()
+def _udp_sockets_of(pid: int) -> dict[int, str]:
+    """File descriptor -> local address (hex, as /proc/net/udp has it) of pid's UDP sockets."""
+    inodes = {}
     for fd in Path(f"/proc/{pid}/fd").iterdir():
         try:
             target = os.readlink(fd)
         except OSError:
             continue
         if target.startswith("socket:["):
-            inodes.add(target[8:-1])
-    local = []
+            inodes[target[8:-1]] = int(fd.name)
+    local = {}
     for table in ("/proc/net/udp", "/proc/net/udp6"):
         for line in Path(table).read_text().splitlines()[1:]:
             cols = line.split()
             if cols[9] in inodes:
-                local.append(cols[1])
+                local[inodes[cols[9]]] = cols[1]
     return local
 
 
@@ -67,7 +69,8 @@ def test_dds_listens_on_loopback_only(ros_context, tmp_path):
     DDS ports (7400 + 250 * domain + ...) are among them. With the discovery range LOCALHOST,
     rmw_fastrtps's own UDPv4 transport also bound sockets on 0.0.0.0 and on the host's
     address; the loopback profile alone binds none. Nor does it map shared memory, whose
-    ports broke when 100 robot processes started at once (README, Start-up at scale)."""
+    ports broke when 100 robot processes started at once (README, Start-up at scale). The
+    sockets DDS listens on take the profile's receive buffer."""
     params = RunParams(map="corridors", robots=2, seed=0)
     world = WorldNode(params, tmp_path, context=ros_context)
     agents = [AgentNode(i, context=ros_context, **agent_parameters(world.params))
@@ -82,8 +85,18 @@ def test_dds_listens_on_loopback_only(ros_context, tmp_path):
         domain = int(os.environ["ROS_DOMAIN_ID"])
         base = 7400 + 250 * domain
         sockets = _udp_sockets_of(os.getpid())
-        assert any(base <= int(a.split(":")[1], 16) < base + 250 for a in sockets), sockets
-        assert all(a.split(":")[0] == "0100007F" for a in sockets), sockets  # 127.0.0.1
+        listening = [fd for fd, a in sockets.items()
+                     if base <= int(a.split(":")[1], 16) < base + 250]
+        assert listening, sockets
+        assert all(a.split(":")[0] == "0100007F" for a in sockets.values()), sockets
+        # Each may queue 4 MiB, or what the kernel allows: with 208 KiB, 50 robot processes
+        # lost some 30 datagrams a step (config/fastdds_loopback.xml). The kernel reports
+        # twice what was set, its bookkeeping included.
+        rmem_max = int(Path("/proc/sys/net/core/rmem_max").read_text())
+        for fd in listening:
+            with socket.socket(fileno=os.dup(fd)) as s:
+                assert s.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF) >= 2 * min(
+                    4 << 20, rmem_max), (fd, sockets[fd])
         shm = [ln for ln in Path("/proc/self/maps").read_text().splitlines()
                if "/dev/shm/fastrtps" in ln]
         assert not shm, shm[:3]

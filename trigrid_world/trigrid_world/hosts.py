@@ -34,6 +34,8 @@ PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
           <address>{address}</address>
         </interfaceWhiteList>
         <maxInitialPeersRange>120</maxInitialPeersRange>
+        <!-- as on one host: a full receive buffer drops datagrams until the next heartbeat -->
+        <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="trigrid_host" is_default_profile="true">
