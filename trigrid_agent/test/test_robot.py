@@ -23,3 +23,29 @@ def test_a_search_robot_off_its_grid_gets_back_onto_it_before_it_searches():
         assert r.robot_map.states == {} and not reply.status.stopped
     reply = r.step(Observation(STEP + 1, 1, 1e-6, 0.0, True, sensed=sensed), [])
     assert r.robot_map.get((0, 0)) == VISITED          # on the vertex: the search goes on
+
+
+def test_a_sensing_the_world_names_again_is_not_taken_in_again(monkeypatch):
+    """Back where it sensed the same (the same sensed_key), a robot reuses its candidates and
+    the free neighbours it cannot reach; another key, or none (ROS), is taken in afresh."""
+    from dataclasses import replace
+
+    r = Robot(1, RobotParams(team_size=1), seed=0)
+    r.stage, r.origin, r.grid = SEARCH, 1, Grid(0.0, 0.0, 0.0, 1.0)
+    sensed = (SensedVertex(0, 0, True, True), SensedVertex(1, 0, True, True),
+              SensedVertex(0, 1, True, False), SensedVertex(-1, 0, False, False),
+              SensedVertex(2, 0, True, True))
+    obs = Observation(STEP, 1, 0.0, 0.0, True, sensed=sensed, sensed_key="here")
+    r.step(obs, [])
+    want = ([(1, 0)], [(0, 1)])
+    assert r._take_in(obs, (0, 0), r.grid) == want
+    assert r.robot_map.get((-1, 0)) != VISITED and r.robot_map.get((1, 0)) != VISITED
+
+    def afresh(self, sensed, grid):
+        raise AssertionError("took the sensing in again")
+
+    monkeypatch.setattr(Robot, "_sensed_labels", afresh)
+    assert r._take_in(obs, (0, 0), r.grid) == want
+    for other in (replace(obs, sensed_key="elsewhere"), replace(obs, sensed_key=None)):
+        with pytest.raises(AssertionError, match="again"):
+            r._take_in(other, (0, 0), r.grid)

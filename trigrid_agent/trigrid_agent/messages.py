@@ -57,6 +57,10 @@ class Observation:
     sensed: tuple[SensedVertex, ...] = ()
     finished: bool = False
     targets: tuple[tuple[float, float], ...] = ()  # hidden targets within rs, own frame
+    # The world's name for this sensing, not on the wire: two observations with one key
+    # sensed the same, so a robot may reuse what it made of the first (the direct engine
+    # sets it; over ROS it is None).
+    sensed_key: object = field(default=None, compare=False)
 
 
 @dataclass(frozen=True)

@@ -43,6 +43,7 @@ from .parameters import param
 from .robot_map import PeerLedger, Raises, RobotMap
 
 ON_VERTEX = 1e-3  # a robot within this many sides of a vertex stands on it
+SENSED_MEMO = 4096  # vertices whose sensing a robot remembers (as the world, SENSE_CACHE)
 SNAP = 0.25       # a sensed point within this many sides of one of our vertices is that vertex
 MODES = ("search", "patrol")
 
@@ -138,6 +139,8 @@ class Robot:
         # object (a label decoded anew costs about 120 bytes, and a ledger holds the map)
         self._labels: dict[Label, Label] = {}
         self._sensed_grid: Grid | None = None  # the grid this step's observation was sensed on
+        # vertex -> (sensed_key, candidates, unreachable) of the last sensing there
+        self._sensed_memo: dict[Label, tuple[object, tuple[Label, ...], tuple[Label, ...]]] = {}
 
     # ---------------------------------------------------------------- the step
     def step(self, obs: Observation, inbox: list[RadioMessage]) -> StepReply:
@@ -188,6 +191,7 @@ class Robot:
             for label, value in self.edges.states.items():
                 edges.mark(relabel(label), 1 + relabel.mask(value - 1))
         self.robot_map, self.visits, self.finds, self.edges = fresh, visits, finds, edges
+        self._sensed_memo = {}
         self.peers = {}
         self._labels = {lb: lb for lb in fresh.states}
         self.policy.reset()
@@ -234,18 +238,7 @@ class Robot:
         self.robot_map.mark(here, VISITED)
         if self.policy.uses_visits:
             self.visits.mark(here, obs.step)
-        candidates: list[Label] = []
-        unreachable: list[Label] = []
-        sensed = obs.sensed
-        for sv, label in zip(sensed, self._sensed_labels(sensed, grid), strict=True):
-            if not sv.free:
-                self.robot_map.mark(label, BLOCKED)
-            elif is_neighbour(here, label):
-                if sv.reachable:
-                    self.robot_map.mark(label, OPEN)
-                    candidates.append(label)
-                else:
-                    unreachable.append(label)
+        candidates, unreachable = self._take_in(obs, here, grid)
         if self.policy.uses_edges:
             usable = set(candidates)
             mask = sum(1 << i for i, (da, db) in enumerate(NEIGHBOUR_OFFSETS)
@@ -265,6 +258,39 @@ class Robot:
             nxt = self.policy.any_neighbour(view)
         self.stopped = nxt is None
         return pos if nxt is None else grid.vertex(nxt)
+
+    def _take_in(self, obs: Observation, here: Label, grid: Grid) -> tuple[list[Label],
+                                                                         list[Label]]:
+        """Mark what the robot senses from `here` on its map: its free, reachable neighbours
+        (the candidates of eq. 4) and the free ones it cannot reach.
+
+        The world names each sensing (`sensed_key`); when the robot stands where it sensed
+        the same before, every mark it would make is already on its map (states only rise,
+        and a new map empties the memo), so only the two lists are needed, and kept.
+        """
+        key = obs.sensed_key
+        memo = self._sensed_memo
+        if key is not None and self._sensed_grid is grid:
+            kept = memo.get(here)
+            if kept is not None and kept[0] == key:
+                return list(kept[1]), list(kept[2])
+        candidates: list[Label] = []
+        unreachable: list[Label] = []
+        sensed = obs.sensed
+        for sv, label in zip(sensed, self._sensed_labels(sensed, grid), strict=True):
+            if not sv.free:
+                self.robot_map.mark(label, BLOCKED)
+            elif is_neighbour(here, label):
+                if sv.reachable:
+                    self.robot_map.mark(label, OPEN)
+                    candidates.append(label)
+                else:
+                    unreachable.append(label)
+        if key is not None and self._sensed_grid is grid:
+            if len(memo) >= SENSED_MEMO:
+                memo.clear()
+            memo[here] = (key, tuple(candidates), tuple(unreachable))
+        return candidates, unreachable
 
     def _claims(self, decoded: list[Decoded]) -> dict[int, Label]:
         return {d.sender: d.target for d in decoded

@@ -47,3 +47,42 @@ def test_the_stop_rule_ends_a_search_without_the_world():
         if all(r.status.stopped for r in replies.values()):
             break
     assert all(r.status.stopped for r in replies.values())
+
+
+@pytest.mark.parametrize("params", [
+    RunParams(map="corridors", robots=8, seed=2, policy="paper"),  # grids adopted in stage 2
+    RunParams(map="corridors", robots=6, seed=2, policy="split", message_loss=0.3),
+    RunParams(map="paper_like", robots=5, seed=3, policy="cycle", mode="patrol",
+              patrol_steps=200),
+    RunParams(map="office", robots=6, seed=4, policy="split", targets=3),
+], ids=["paper", "split-loss", "cycle-patrol", "targets"])
+def test_a_robot_that_remembers_a_sensing_moves_as_one_that_takes_it_in_afresh(
+        params, monkeypatch):
+    """The direct engine names each sensing (Observation.sensed_key), and a robot back where
+    it sensed the same reuses its candidates instead of marking the sensing again; over ROS
+    there is no key. Both must give the same run, step by step."""
+    from dataclasses import replace
+
+    from trigrid_agent.robot import Robot
+
+    afresh = {"keyed": 0, "unkeyed": 0}
+    take_in = Robot._sensed_labels
+
+    def counted(self, sensed, grid):
+        afresh[run] += 1
+        return take_in(self, sensed, grid)
+
+    monkeypatch.setattr(Robot, "_sensed_labels", counted)
+    trajectories = {}
+    for run in afresh:
+        world, robots = engine.build(params)
+        while not world.done:
+            live = sorted(world.live)
+            world.sense_ahead(live)
+            obs = {i: world.observation(i) for i in live}
+            if run == "unkeyed":
+                obs = {i: replace(o, sensed_key=None) for i, o in obs.items()}
+            world.advance({i: robots[i].step(obs[i], world.inbox(i)) for i in live})
+        trajectories[run] = (world.trajectory, world.summary())
+    assert trajectories["keyed"] == trajectories["unkeyed"]
+    assert afresh["keyed"] < afresh["unkeyed"], afresh  # the memo was used

@@ -424,9 +424,14 @@ class World:
 
     def sense(self, i: int) -> list[SensedVertex]:
         """Vertices of robot i's current grid within rs (and always its six neighbours)."""
+        return list(self._sense(i)[0])
+
+    def _sense(self, i: int) -> tuple[tuple[SensedVertex, ...], SenseKey | None]:
+        """sense(), as the cached tuple itself, with the key it is cached under: one key,
+        one sensing (None before the robot has a grid)."""
         where = self._sensing(i)
         if where is None:
-            return []
+            return (), None
         g, p, key = where
         grid_key, seen = self._sensed.get(i, (None, {}))
         if grid_key != key[:3]:
@@ -445,7 +450,7 @@ class World:
             seen[key] = (tuple(_labelled(g, world)), world)
         local, world = seen[key]
         self._sensed_now[i] = (p, world)
-        return list(local)
+        return local, key
 
     def _sensed_ahead(self, key: SenseKey, g: Grid, p: XY) -> Sensed:
         got = self._ahead.pop(key, None)
@@ -546,6 +551,7 @@ class World:
     def observation(self, i: int) -> Observation:
         f = self.frames[i]
         x, y = f.from_world(self.positions[i])
+        sensed, key = self._sense(i)
         return Observation(
             step=self.k,
             robot_id=i,
@@ -553,9 +559,10 @@ class World:
             y=y,
             moved=self.moved[i],
             neighbours=tuple(self.neighbours_of(i)),
-            sensed=tuple(self.sense(i)),
+            sensed=sensed,
             finished=self.done,
             targets=tuple(f.from_world(self.targets[t]) for t in self._targets_near(i)),
+            sensed_key=key,
         )
 
     def inbox(self, i: int) -> list[RadioMessage]:
