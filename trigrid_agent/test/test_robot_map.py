@@ -89,3 +89,17 @@ def test_ledger_after_a_long_silence_sends_everything_since():
     for i in range(1, 6):                     # the peer is out of range: nothing is sent
         m.mark((i, 0), OPEN)
     assert peer.outgoing(m, 20, patience=2) == {(i, 0): OPEN for i in range(1, 6)}
+
+
+def test_an_ack_clears_the_message_from_every_record_of_the_link():
+    """One ack covers the whole message: its map fragment and its visits, edges and finds."""
+    records = {"map": RobotMap(), "visits": Raises(), "edges": Raises(), "finds": Raises()}
+    peer = PeerLedger()
+    ledgers = {"map": peer, "visits": peer.visits, "edges": peer.edges, "finds": peer.finds}
+    for name, record in records.items():
+        record.mark((0, 0), VISITED if name == "map" else 3)
+        assert ledgers[name].outgoing(record, 5, patience=2) == {(0, 0): record.get((0, 0))}
+    peer.acknowledge(5)
+    for name, record in records.items():
+        assert ledgers[name].pending == {}, name
+        assert ledgers[name].outgoing(record, 9, patience=2) == {}, name   # nothing resent

@@ -137,6 +137,7 @@ class PeerLedger(Ledger):
     finds: Ledger = field(default_factory=Ledger)
 
     def acknowledge(self, seq: int) -> None:
-        super().acknowledge(seq)
+        self.pending.pop(seq, None)
         for ledger in (self.visits, self.edges, self.finds):
-            ledger.acknowledge(seq)
+            if ledger.pending:  # most records of most runs send nothing
+                ledger.pending.pop(seq, None)
