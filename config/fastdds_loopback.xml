@@ -25,8 +25,9 @@
         <!-- Every socket DDS reads from may queue 4 MiB of datagrams (the kernel caps this
              at net.core.rmem_max, 4 MiB on the machines trigrid is measured on; 208 KiB is
              its default elsewhere). With the OS default of 208 KiB, 50 robot processes on 2
-             cores overflowed receive buffers some 30 times a step, each loss waiting for a
-             heartbeat (below): 50.2-52.6 ms a step, with 4 MiB 41.8-48.7 and no loss. -->
+             cores overflowed receive buffers some 30 times a step (the world's socket about
+             once a step while the team steps), each loss waiting for a heartbeat (below):
+             48.2-52.6 ms a step over six runs, with 4 MiB 41.8-49.6 and no loss. -->
         <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>

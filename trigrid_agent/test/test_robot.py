@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from trigrid_agent.grid import Grid
-from trigrid_agent.messages import SEARCH, VISITED, Observation, SensedVertex
+from trigrid_agent.messages import BLOCKED, OPEN, SEARCH, VISITED, Observation, SensedVertex
 from trigrid_agent.robot import Robot, RobotParams
 
 STEP = 5
@@ -39,7 +39,7 @@ def test_a_sensing_the_world_names_again_is_not_taken_in_again(monkeypatch):
     r.step(obs, [])
     want = ([(1, 0)], [(0, 1)])
     assert r._take_in(obs, (0, 0), r.grid) == want
-    assert r.robot_map.get((-1, 0)) != VISITED and r.robot_map.get((1, 0)) != VISITED
+    assert [r.robot_map.get(v) for v in [(-1, 0), (1, 0), (0, 1), (2, 0)]] == [BLOCKED, OPEN, 0, 0]
 
     def afresh(self, sensed, grid):
         raise AssertionError("took the sensing in again")
