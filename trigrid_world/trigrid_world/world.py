@@ -46,6 +46,7 @@ SENSE_CACHE = 4096  # positions remembered per robot: bounds memory on 20,000-ve
 SHARED_TOL = 1e-9  # sides, radians: a robot's grid and position count as the common ones
 LABEL_TOL = 0.01   # sides: a sensed point is its grid's vertex up to rounding (or a shared
                    # sensing's grid, the same lattice to SHARED_TOL however far from q)
+STANDING_CACHE = 65536  # positions whose vertex of the common grid the score remembers
 SHARED_CACHE = 8192  # vertices whose sensing all robots share (about 20 MiB at most)
 # What a robot senses, in the world frame: (x, y, free, reachable) per vertex; and the key it
 # is cached under, the robot's grid (theta, qx, qy) and position (x, y).
@@ -320,6 +321,7 @@ class World:
         self.visits: dict[int, set[Label]] = {i: set() for i in self.robot_ids}
         self.first_visits: dict[int, int] = {i: 0 for i in self.robot_ids}
         self._pending_visits: list[tuple[int, XY, int]] = []   # robot, where, at step
+        self._standing: dict[XY, Label | None] = {}  # standing_on(reference, p), by p
         # patrol: each vertex's last visit by any robot, their sum (for the mean idleness)
         # and a heap of (last visit, vertex) with stale entries skipped (for the worst)
         self.last_visit: dict[Label, int] = {}
@@ -339,7 +341,7 @@ class World:
         # Caches, all exact: a step asks for each robot's neighbours twice (observation,
         # relay); a robot on an agreed grid senses the same few vertices from the same
         # position again and again; the same segment is checked against W again and again.
-        self._radio_graph: dict[int, list[Neighbour]] | None = None
+        self._radio_graph: dict[int, tuple[Neighbour, ...]] | None = None
         self._sensed: dict[int, tuple[tuple[float, float, float], dict]] = {}  # grid, by key
         # ... and robots on the common grid from the same vertex: its label and the grid's turn
         self._sensed_shared: dict[tuple[Label, int], Sensed] = {}
@@ -378,11 +380,14 @@ class World:
         return world
 
     def neighbours_of(self, i: int) -> list[Neighbour]:
+        return list(self._neighbours(i))
+
+    def _neighbours(self, i: int) -> tuple[Neighbour, ...]:
         if self._radio_graph is None:
             self._radio_graph = self._build_radio_graph()
-        return list(self._radio_graph.get(i, []))
+        return self._radio_graph.get(i, ())
 
-    def _build_radio_graph(self) -> dict[int, list[Neighbour]]:
+    def _build_radio_graph(self) -> dict[int, tuple[Neighbour, ...]]:
         """Every live robot's neighbours within rc, in id order: O(n) expected, not O(n^2),
         by bucketing positions into square cells of side rc (a pair within rc is in the
         same or an adjacent cell)."""
@@ -394,7 +399,7 @@ class World:
         for j in live:
             q = self.positions[j]
             buckets.setdefault((math.floor(q[0] / cell), math.floor(q[1] / cell)), []).append(j)
-        out: dict[int, list[Neighbour]] = {}
+        out: dict[int, tuple[Neighbour, ...]] = {}
         for i in live:
             p = self.positions[i]
             f = self.frames[i]
@@ -410,7 +415,7 @@ class World:
                     bearing = math.atan2(q[1] - p[1], q[0] - p[0]) if valid else 0.0
                     b = f.angle_from_world(bearing)
                     found.append(Neighbour(j, d, (b + math.pi) % (2 * math.pi) - math.pi, valid))
-            out[i] = found
+            out[i] = tuple(found)
         return out
 
     def _sensing(self, i: int) -> tuple[Grid, XY, SenseKey] | None:
@@ -558,7 +563,7 @@ class World:
             x=x,
             y=y,
             moved=self.moved[i],
-            neighbours=tuple(self.neighbours_of(i)),
+            neighbours=self._neighbours(i),
             sensed=sensed,
             finished=self.done,
             targets=tuple(f.from_world(self.targets[t]) for t in self._targets_near(i)),
@@ -592,8 +597,10 @@ class World:
             self.radio_bytes += total
             self.radio_map_bytes += map_bytes
             self.robot_steps += 1
-            near = {n.id for n in self.neighbours_of(i) if n.bearing_valid}
-            for m in replies[i].outbox:
+            if not r.outbox:
+                continue
+            near = {n.id for n in self._neighbours(i) if n.bearing_valid}
+            for m in r.outbox:
                 if m.sender != i:
                     raise RuntimeError(f"robot {i} sent a message as robot {m.sender}")
                 self.radio_sent += 1
@@ -654,8 +661,13 @@ class World:
             self.consensus_steps = self.k
             self._build_vertex_set()
         if self.reference is not None:
+            standing = self._standing
             for i, p, at in self._pending_visits:
-                lb = standing_on(self.reference, p)
+                lb = standing.get(p, False)
+                if lb is False:  # a robot stands where robots stood before, mostly
+                    if len(standing) >= STANDING_CACHE:
+                        standing.clear()
+                    lb = standing[p] = standing_on(self.reference, p)
                 if lb in self.vertices:
                     self.visits[i].add(lb)
                     if lb not in self.visited:
@@ -747,7 +759,7 @@ class World:
         ref_id = min(self.live)
         ref = self._world_grid(ref_id)
         assert ref is not None
-        self.reference = ref
+        self.reference, self._standing = ref, {}
         dist = vertex_distances(self.wmap, ref, [self.positions[i] for i in sorted(self.live)])
         self.vertices = set(dist)
         self.search_starts = [v for v in (standing_on(ref, self.positions[i])
