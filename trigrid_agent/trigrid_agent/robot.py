@@ -99,7 +99,7 @@ class Decoded:
     sender: int
     stage: int
     origin: int
-    grid: Grid
+    grid: Grid | None  # None for a peer of our origin whose labels we already map
     entries: list[tuple[Label, int]]
     target: Label | None = None
     visits: list[tuple[Label, int]] = field(default_factory=list)
@@ -181,6 +181,7 @@ class Robot:
             return False
         assert self.grid is not None
         old, new = self.grid, best.grid
+        assert new is not None  # decoded from a peer of another origin, or before stage 2
         relabel = label_map(old, new, self._lattice_tolerance) if self.stage == SEARCH else None
         fresh, visits, finds, edges = RobotMap(), Raises(), Raises(), Raises()
         if relabel is not None:
@@ -203,7 +204,7 @@ class Robot:
     ) -> tuple[Point, Grid]:
         assert self.grid is not None
         target = self._nearest_free_vertex(obs, pos, yield_to_lower=True)
-        heard = [d.grid for d in decoded]
+        heard = [d.grid for d in decoded if d.grid is not None]  # all of them, in stage 1
         new = consensus.average(self.grid, heard)
         moved = math.hypot(target[0] - pos[0], target[1] - pos[1])
         self.alone = 0 if heard else self.alone + 1
@@ -346,15 +347,22 @@ class Robot:
         ledger.last_seq = max(ledger.last_seq, m.seq)
         if m.ack >= 0:
             ledger.acknowledge(m.ack)
-        qx, qy = link.decode_point(m.qx, m.qy)
-        grid = Grid(link.decode_angle(m.theta) % (2 * math.pi), qx, qy, self.params.side)
+        same = self.grid is not None and self.stage == SEARCH and m.origin == self.origin
+        grid = None
+        if not same or ledger.relabel is None:
+            # consensus and adopting read the peer's grid; a peer of our origin has ours up
+            # to a basis, and once the labels map is known its grid is never read again
+            qx, qy = link.decode_point(m.qx, m.qy)
+            grid = Grid(link.decode_angle(m.theta) % (2 * math.pi), qx, qy, self.params.side)
         decoded = Decoded(m.sender, m.stage, m.origin, grid, [])
-        if self.grid is None or self.stage != SEARCH or m.origin != self.origin:
+        if not same:
             return decoded
         # a peer's grid changes only with its origin (a new ledger), ours only with ours
         # (every ledger dropped): one map per ledger
-        relabel = ledger.relabel or label_map(grid, self.grid, self._lattice_tolerance)
-        ledger.relabel = relabel
+        if ledger.relabel is None:
+            assert grid is not None and self.grid is not None
+            ledger.relabel = label_map(grid, self.grid, self._lattice_tolerance)
+        relabel = ledger.relabel
         if relabel is None:  # one origin is one lattice: this cannot happen but by corruption
             self.rejected_entries += sum(map(len, (m.map, m.visits, m.edges, m.finds)))
             return decoded
