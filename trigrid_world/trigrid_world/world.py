@@ -557,6 +557,7 @@ class World:
         f = self.frames[i]
         x, y = f.from_world(self.positions[i])
         sensed, key = self._sense(i)
+        near = self._targets_near(i)
         return Observation(
             step=self.k,
             robot_id=i,
@@ -566,7 +567,7 @@ class World:
             neighbours=self._neighbours(i),
             sensed=sensed,
             finished=self.done,
-            targets=tuple(f.from_world(self.targets[t]) for t in self._targets_near(i)),
+            targets=tuple(f.from_world(self.targets[t]) for t in near) if near else (),
             sensed_key=key,
         )
 
@@ -612,17 +613,18 @@ class World:
                 self.radio_delivered += 1
 
     def _apply(self, i: int, reply: StepReply) -> None:
-        move, status = reply.move, reply.status
-        if move.robot_id != i or move.step != self.k:
-            raise RuntimeError(f"robot {i} replied for robot {move.robot_id} step {move.step}")
+        status = reply.status  # its move: where it goes (x, y), the grid it senses next
+        if status.robot_id != i or status.step != self.k:
+            raise RuntimeError(f"robot {i} replied for robot {status.robot_id} step "
+                               f"{status.step}")
         g = self.grids.get(i)
-        if g is None or (g.theta, g.qx, g.qy) != (move.theta, move.qx, move.qy):
-            self.grids[i] = Grid(move.theta, move.qx, move.qy, self.wmap.side)
+        if g is None or (g.theta, g.qx, g.qy) != (status.theta, status.qx, status.qy):
+            self.grids[i] = Grid(status.theta, status.qx, status.qy, self.wmap.side)
         self.stages[i] = status.stage
         self.stopped[i] = status.stopped
         self.targets_known[i] = status.targets_known
         p = self.positions[i]
-        t = self.frames[i].to_world((move.tx, move.ty))
+        t = self.frames[i].to_world((status.x, status.y))
         d = math.hypot(t[0] - p[0], t[1] - p[1])
         ok = (
             1e-12 < d <= self.sensing_reach
