@@ -204,7 +204,7 @@ class Robot:
     ) -> tuple[Point, Grid]:
         assert self.grid is not None
         target = self._nearest_free_vertex(obs, pos, yield_to_lower=True)
-        heard = [d.grid for d in decoded if d.grid is not None]  # all of them, in stage 1
+        heard = [d.grid for d in decoded]  # in stage 1 every peer's grid is decoded
         new = consensus.average(self.grid, heard)
         moved = math.hypot(target[0] - pos[0], target[1] - pos[1])
         self.alone = 0 if heard else self.alone + 1

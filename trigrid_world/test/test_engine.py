@@ -64,9 +64,10 @@ def test_a_robot_that_remembers_a_sensing_moves_as_one_that_takes_it_in_afresh(
     from dataclasses import replace
 
     from trigrid_agent.robot import Robot
+    from trigrid_world.world import World
 
     afresh = {"keyed": 0, "unkeyed": 0}
-    take_in = Robot._sensed_labels
+    take_in, observe = Robot._sensed_labels, World.observation
 
     def counted(self, sensed, grid):
         afresh[run] += 1
@@ -75,14 +76,10 @@ def test_a_robot_that_remembers_a_sensing_moves_as_one_that_takes_it_in_afresh(
     monkeypatch.setattr(Robot, "_sensed_labels", counted)
     trajectories = {}
     for run in afresh:
-        world, robots = engine.build(params)
-        while not world.done:
-            live = sorted(world.live)
-            world.sense_ahead(live)
-            obs = {i: world.observation(i) for i in live}
-            if run == "unkeyed":
-                obs = {i: replace(o, sensed_key=None) for i, o in obs.items()}
-            world.advance({i: robots[i].step(obs[i], world.inbox(i)) for i in live})
+        if run == "unkeyed":
+            monkeypatch.setattr(World, "observation",
+                                lambda self, i: replace(observe(self, i), sensed_key=None))
+        world = engine.run(params)
         trajectories[run] = (world.trajectory, world.summary())
     assert trajectories["keyed"] == trajectories["unkeyed"]
     assert afresh["keyed"] < afresh["unkeyed"], afresh  # the memo was used
