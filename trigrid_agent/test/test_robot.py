@@ -49,3 +49,20 @@ def test_a_sensing_the_world_names_again_is_not_taken_in_again(monkeypatch):
     for other in (replace(obs, sensed_key="elsewhere"), replace(obs, sensed_key=None)):
         with pytest.raises(AssertionError, match="again"):
             r._take_in(other, (0, 0), r.grid)
+
+
+def test_a_robot_keeps_the_geometry_of_the_steps_a_message_may_still_come_from():
+    """A message sent at step s arrives by s + 1 + max_delay and is decoded with the links
+    of step s: a robot keeps those steps' geometry and forgets older ones, also when an
+    observation comes late (out of order) now and then."""
+    params = RobotParams(team_size=1, max_delay=2)
+    r = Robot(1, params, seed=0)
+    keep = params.max_delay + 3
+    for k in range(40):
+        r.step(Observation(k, 1, 0.0, 0.0, False), [])
+        assert sorted(r._geometry) == list(range(max(0, k - keep + 1), k + 1))
+    for k in range(40, 80):                                # every other one a stray old step
+        r.step(Observation(k, 1, 0.0, 0.0, False), [])
+        r.step(Observation(k - 10, 1, 0.0, 0.0, False), [])
+        assert len(r._geometry) <= 2 * keep and max(r._geometry) == k
+        assert set(range(k - keep + 1, k + 1)) <= set(r._geometry)

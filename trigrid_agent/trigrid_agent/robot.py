@@ -150,9 +150,13 @@ class Robot:
         links = {
             n.id: Link(pos, n.range, n.bearing) for n in obs.neighbours if n.bearing_valid
         }
-        self._geometry[obs.step] = (pos, links)
-        for s in [s for s in self._geometry if s < obs.step - self.params.max_delay - 2]:
-            del self._geometry[s]
+        geometry = self._geometry
+        geometry[obs.step] = (pos, links)
+        oldest = obs.step - self.params.max_delay - 2
+        # steps are filed in order, oldest first; a stray late one reaches the front, and
+        # goes, as soon as the steps filed before it have
+        while (first := next(iter(geometry))) < oldest:
+            del geometry[first]
 
         self._sensed_grid = self.grid  # the grid the world sensed: the one we reported last
         if self.grid is None:  # hand-shake
@@ -236,7 +240,8 @@ class Robot:
             self.stopped = False
             return self._nearest_free_vertex(obs, pos, yield_to_lower=False)
         here = self._labels.setdefault(lb, lb)
-        self.robot_map.mark(here, VISITED)
+        if self.robot_map.states.get(here) != VISITED:
+            self.robot_map.mark(here, VISITED)
         if self.policy.uses_visits:
             self.visits.mark(here, obs.step)
         candidates, unreachable = self._take_in(obs, here, grid)
@@ -245,10 +250,8 @@ class Robot:
             mask = sum(1 << i for i, (da, db) in enumerate(NEIGHBOUR_OFFSETS)
                        if (here[0] + da, here[1] + db) not in usable)
             self.edges.mark(here, 1 + mask)
-        others = {
-            n.id: (pos[0] + n.range * math.cos(n.bearing), pos[1] + n.range * math.sin(n.bearing))
-            for n in obs.neighbours if n.bearing_valid
-        }
+        # where each perceived neighbour stands, as its link worked out (range and bearing)
+        others = {peer: link.peer for peer, link in self._geometry[obs.step][1].items()}
         view = policy.View(here, tuple(candidates), self.robot_map, grid, tuple(unreachable),
                            others, self._claims(decoded), obs.step, self.visits.states,
                            self.edges.states)
@@ -278,12 +281,15 @@ class Robot:
         candidates: list[Label] = []
         unreachable: list[Label] = []
         sensed = obs.sensed
+        get, mark = self.robot_map.states.get, self.robot_map.mark
         for sv, label in zip(sensed, self._sensed_labels(sensed, grid), strict=True):
             if not sv.free:
-                self.robot_map.mark(label, BLOCKED)
+                if get(label, 0) < BLOCKED:
+                    mark(label, BLOCKED)
             elif is_neighbour(here, label):
                 if sv.reachable:
-                    self.robot_map.mark(label, OPEN)
+                    if get(label, 0) < OPEN:
+                        mark(label, OPEN)
                     candidates.append(label)
                 else:
                     unreachable.append(label)

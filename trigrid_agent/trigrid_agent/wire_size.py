@@ -112,6 +112,8 @@ def batch_size(messages: Sequence[RadioMessage]) -> int:
 
 def batch_sizes(messages: Sequence[RadioMessage]) -> tuple[int, int]:
     """(bytes of the batch, of them the bytes its map fragments add to it)."""
+    if not messages:
+        return ENCAPSULATION + 12, 0     # most robots send nothing most steps
     counts = _counts(messages)
     total = _batch_end(counts)
     bare = total if not any(c[0] for c in counts) else _batch_end([(0, *c[1:]) for c in counts])

@@ -52,6 +52,9 @@ SHARED_CACHE = 8192  # vertices whose sensing all robots share (about 20 MiB at 
 # is cached under, the robot's grid (theta, qx, qy) and position (x, y).
 Sensed = tuple[tuple[float, float, bool, bool], ...]
 SenseKey = tuple[float, float, float, float, float]
+# ... with the grid (theta, qx, qy) it was sensed on and that grid's labels of its vertices:
+# a robot on that very grid takes the labels as they are instead of snapping them again
+Sensing = tuple[Sensed, tuple[float, float, float], tuple[Label, ...]]
 
 
 @dataclass(frozen=True)
@@ -252,16 +255,31 @@ def point_spread(points: list[XY]) -> float:
                 for a in range(n) for b in range(a + 1, n)), default=0.0)
 
 
-def _labelled(g: Grid, world: Sensed) -> list[SensedVertex]:
-    """Sensed vertices of g (world frame) as its labels: robot i's grid in its own frame has
+def _labels_of(g: Grid, world: Sensed) -> list[Label]:
+    """The labels in g of sensed vertices (world frame): robot i's grid in its own frame has
     the same labels, so they reach the robot without a change of frame."""
     labels = g.snap([v[0] for v in world], [v[1] for v in world], LABEL_TOL)
-    out = []
-    for lb, (_, _, free, reachable) in zip(labels, world, strict=True):
-        if lb is None:
-            raise RuntimeError("a sensed vertex is no vertex of the grid it was sensed on")
-        out.append(SensedVertex(lb[0], lb[1], free, reachable))
-    return out
+    if None in labels:
+        raise RuntimeError("a sensed vertex is no vertex of the grid it was sensed on")
+    return labels  # type: ignore[return-value]
+
+
+def _moved(g: Grid, world: Sensed, labels: tuple[Label, ...]) -> list[Label]:
+    """_labels_of(g, world) for a sensing labelled on a grid of g's lattice with g's basis
+    (a shared sensing): the labels differ by one offset, read off the first vertex."""
+    if not world:
+        return []
+    first = g.snap_point(world[0][0], world[0][1], LABEL_TOL)
+    if first is None:
+        raise RuntimeError("a sensed vertex is no vertex of the grid it was sensed on")
+    da, db = first[0] - labels[0][0], first[1] - labels[0][1]
+    return [(a + da, b + db) for a, b in labels]
+
+
+def _labelled(g: Grid, world: Sensed) -> list[SensedVertex]:
+    """Sensed vertices of g (world frame) with their labels in g."""
+    return [SensedVertex(lb[0], lb[1], free, reachable)
+            for lb, (_, _, free, reachable) in zip(_labels_of(g, world), world, strict=True)]
 
 
 @dataclass
@@ -344,7 +362,7 @@ class World:
         self._radio_graph: dict[int, tuple[Neighbour, ...]] | None = None
         self._sensed: dict[int, tuple[tuple[float, float, float], dict]] = {}  # grid, by key
         # ... and robots on the common grid from the same vertex: its label and the grid's turn
-        self._sensed_shared: dict[tuple[Label, int], Sensed] = {}
+        self._sensed_shared: dict[tuple[Label, int], Sensing] = {}
         self._turns: dict[int, tuple[tuple[float, float, float], int | None]] = {}
         self._offsets: dict[tuple[float, float, float], list[Label]] = {}  # per basis, reach
         self._segment_ok: dict[tuple[XY, XY], bool] = {}
@@ -353,7 +371,11 @@ class World:
         # and sensing already checked that segment against W
         self._sensed_now: dict[int, tuple[XY, Sensed]] = {}
         # sensing done ahead for this step's observations, by the key sense() files it under
-        self._ahead: dict[SenseKey, Sensed] = {}
+        self._ahead: dict[SenseKey, Sensing] = {}
+        # ... and what it found of each robot's grid, position and shared key (False: not
+        # worked out), until the robot's sense() this step takes it
+        self._where: dict[int, tuple[tuple[Grid, XY, SenseKey] | None,
+                                     tuple[Label, int] | None | bool]] = {}
         self.done = False
         self.end_reason = ""
 
@@ -400,14 +422,19 @@ class World:
             q = self.positions[j]
             buckets.setdefault((math.floor(q[0] / cell), math.floor(q[1] / cell)), []).append(j)
         out: dict[int, tuple[Neighbour, ...]] = {}
+        blocks: dict[tuple[int, int], list[int]] = {}  # a cell's robots and its neighbours'
         for i in live:
             p = self.positions[i]
             f = self.frames[i]
-            cx, cy = math.floor(p[0] / cell), math.floor(p[1] / cell)
-            near = sorted(j for dx in (-1, 0, 1) for dy in (-1, 0, 1)
-                          for j in buckets.get((cx + dx, cy + dy), ()) if j != i)
+            c = (math.floor(p[0] / cell), math.floor(p[1] / cell))
+            near = blocks.get(c)
+            if near is None:
+                near = blocks[c] = sorted(j for dx in (-1, 0, 1) for dy in (-1, 0, 1)
+                                          for j in buckets.get((c[0] + dx, c[1] + dy), ()))
             found = []
             for j in near:
+                if j == i:
+                    continue
                 q = self.positions[j]
                 d = math.hypot(q[0] - p[0], q[1] - p[1])
                 if d <= reach:
@@ -434,7 +461,8 @@ class World:
     def _sense(self, i: int) -> tuple[tuple[SensedVertex, ...], SenseKey | None]:
         """sense(), as the cached tuple itself, with the key it is cached under: one key,
         one sensing (None before the robot has a grid)."""
-        where = self._sensing(i)
+        ahead = self._where.pop(i, None)
+        where, shared = ahead if ahead is not None else (self._sensing(i), False)
         if where is None:
             return (), None
         g, p, key = where
@@ -445,21 +473,29 @@ class World:
         if key not in seen:
             if len(seen) >= SENSE_CACHE:
                 seen.clear()
-            shared = self._shared_key(i, g, p)
+            if shared is False:
+                shared = self._shared_key(i, g, p)
             if shared is None:
-                world = self._sensed_ahead(key, g, p)
-            elif (world := self._sensed_shared.get(shared)) is None:
+                got = self._sensed_ahead(key, g, p)
+            elif (got := self._sensed_shared.get(shared)) is None:
                 if len(self._sensed_shared) >= SHARED_CACHE:
                     self._sensed_shared.clear()
-                world = self._sensed_shared[shared] = self._sensed_ahead(key, g, p)
-            seen[key] = (tuple(_labelled(g, world)), world)
+                got = self._sensed_shared[shared] = self._sensed_ahead(key, g, p)
+            world, on, labels = got
+            if on != key[:3]:
+                # shared from another grid: the same lattice, turned alike (the shared key
+                # holds the turn), so its labels are ours moved by one offset
+                labels = _moved(g, world, labels) if shared is not None else _labels_of(g, world)
+            local = tuple(SensedVertex(lb[0], lb[1], v[2], v[3])
+                          for lb, v in zip(labels, world, strict=True))
+            seen[key] = (local, world)
         local, world = seen[key]
         self._sensed_now[i] = (p, world)
         return local, key
 
-    def _sensed_ahead(self, key: SenseKey, g: Grid, p: XY) -> Sensed:
+    def _sensed_ahead(self, key: SenseKey, g: Grid, p: XY) -> Sensing:
         got = self._ahead.pop(key, None)
-        return self._sense_world(g, p) if got is None else got
+        return self._sense_world_many([(g, p)])[0] if got is None else got
 
     def sense_ahead(self, ids: list[int]) -> None:
         """Sense, for robots `ids`, what sense() will find in none of its caches, in one
@@ -467,14 +503,18 @@ class World:
         and a call per robot costs more in shapely's and numpy's overhead than in checks."""
         todo: dict[SenseKey, tuple[Grid, XY]] = {}
         shared_todo: set[tuple[Label, int]] = set()
+        self._where = {}
         for i in ids:
             where = self._sensing(i)
             if where is None:
+                self._where[i] = (None, None)
                 continue
             g, p, key = where
             if key in self._sensed.get(i, (None, {}))[1]:
+                self._where[i] = (where, False)
                 continue                 # the key holds the grid: another grid's are others
             shared = self._shared_key(i, g, p)
+            self._where[i] = (where, shared)
             if shared is not None:
                 if shared in self._sensed_shared or shared in shared_todo:
                     continue
@@ -523,10 +563,11 @@ class World:
     def _sense_world(self, g: Grid, p: XY) -> Sensed:
         """The vertices of g within rs of p (world frame), each free or not and reachable
         from p along a straight segment in W or not: shapely's part of sensing."""
-        return self._sense_world_many([(g, p)])[0]
+        return self._sense_world_many([(g, p)])[0][0]
 
-    def _sense_world_many(self, where: list[tuple[Grid, XY]]) -> list[Sensed]:
-        """_sense_world of several (grid, position) pairs, in one shapely call per check."""
+    def _sense_world_many(self, where: list[tuple[Grid, XY]]) -> list[Sensing]:
+        """_sense_world of several (grid, position) pairs, in one shapely call per check,
+        each with its grid and labels."""
         reach = self.sensing_reach
         labels = [self._labels_near(g, p, reach) for g, p in where]
         pts = np.array([g.vertex(lb) for (g, _), lbs in zip(where, labels, strict=True)
@@ -539,9 +580,10 @@ class World:
         reachable = free & (same | shapely.covers(self.wmap.free, segs))
         rows = [(v[0], v[1], bool(fr), bool(rc)) for v, fr, rc in
                 zip(pts.tolist(), free.tolist(), reachable.tolist(), strict=True)]
-        out, at = [], 0
-        for lbs in labels:
-            out.append(tuple(rows[at:at + len(lbs)]))
+        out: list[Sensing] = []
+        at = 0
+        for (g, _), lbs in zip(where, labels, strict=True):
+            out.append((tuple(rows[at:at + len(lbs)]), (g.theta, g.qx, g.qy), tuple(lbs)))
             at += len(lbs)
         return out
 
@@ -582,6 +624,7 @@ class World:
         if missing:
             raise RuntimeError(f"no reply from robots {sorted(missing)} at step {self.k}")
         self._mail.pop(self.k, None)
+        self._where = {}                  # robots move: positions sensed ahead are past
         self._relay(replies)
         for i in sorted(self.live):
             self._apply(i, replies[i])
@@ -664,6 +707,7 @@ class World:
             self._build_vertex_set()
         if self.reference is not None:
             standing = self._standing
+            patrol = self.config.mode == "patrol"  # only a patrol asks for the oldest visit
             for i, p, at in self._pending_visits:
                 lb = standing.get(p, False)
                 if lb is False:  # a robot stands where robots stood before, mostly
@@ -677,7 +721,8 @@ class World:
                         self.first_visits[i] += 1
                     self._last_sum += at - self.last_visit.get(lb, 0)
                     self.last_visit[lb] = at
-                    heapq.heappush(self._oldest, (at, lb))
+                    if patrol:
+                        heapq.heappush(self._oldest, (at, lb))
             self._pending_visits.clear()
             if self.complete_step is None and self.visited >= self.vertices:
                 self.complete_step = self.k

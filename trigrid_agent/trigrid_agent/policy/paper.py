@@ -7,6 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..grid import Label
+from ..messages import VISITED
 from ..robot_map import RobotMap
 from .base import Policy, View
 
@@ -23,7 +24,8 @@ def choose_next(
     if not candidates:
         return None
     ordered = sorted(candidates)  # the draw depends only on the set, not on arrival order
-    unvisited = [c for c in ordered if not robot_map.visited(c)]
+    state = robot_map.states.get
+    unvisited = [c for c in ordered if state(c) != VISITED]
     if unvisited:
         return unvisited[int(rng.integers(len(unvisited)))]
     if not robot_map.has_unvisited():
