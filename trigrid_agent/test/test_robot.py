@@ -37,7 +37,7 @@ def test_a_sensing_the_world_names_again_is_not_taken_in_again(monkeypatch):
               SensedVertex(2, 0, True, True))
     obs = Observation(STEP, 1, 0.0, 0.0, True, sensed=sensed, sensed_key="here")
     r.step(obs, [])
-    want = ([(1, 0)], [(0, 1)])
+    want = (((1, 0),), ((0, 1),))
     assert r._take_in(obs, (0, 0), r.grid) == want
     assert [r.robot_map.get(v) for v in [(-1, 0), (1, 0), (0, 1), (2, 0)]] == [BLOCKED, OPEN, 0, 0]
 

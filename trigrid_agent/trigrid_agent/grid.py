@@ -19,6 +19,7 @@ Point = tuple[float, float]
 SIXTY = math.pi / 3.0
 # The six neighbours of a vertex in label space: +-n1, +-n2, +-(n2 - n1).
 NEIGHBOUR_OFFSETS: tuple[Label, ...] = ((1, 0), (0, 1), (-1, 1), (-1, 0), (0, -1), (1, -1))
+_OFFSET_SET = frozenset(NEIGHBOUR_OFFSETS)  # membership by hash, not six comparisons
 
 
 def wrap_pi(angle: float) -> float:
@@ -228,4 +229,4 @@ def neighbours(label: Label) -> list[Label]:
 
 
 def is_neighbour(a: Label, b: Label) -> bool:
-    return (b[0] - a[0], b[1] - a[1]) in NEIGHBOUR_OFFSETS
+    return (b[0] - a[0], b[1] - a[1]) in _OFFSET_SET

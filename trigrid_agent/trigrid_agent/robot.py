@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from operator import attrgetter
 
 import numpy as np
 
@@ -88,6 +89,9 @@ class RobotParams:
 
 
 NO_MAP, NO_VALUES = MapFragment(), ValueFragment()  # immutable: one of each for every message
+
+
+_SENDER = attrgetter("sender")
 
 
 def _fragment(values: dict[Label, int]) -> ValueFragment:
@@ -164,7 +168,9 @@ class Robot:
             self.grid = Grid(theta0, pos[0], pos[1], self.params.side)
             return self._reply(obs, pos, self.grid)
 
-        decoded = [d for m in sorted(inbox, key=lambda m: m.sender) if (d := self._decode(m))]
+        if len(inbox) > 1:
+            inbox = sorted(inbox, key=_SENDER)
+        decoded = [d for m in inbox if (d := self._decode(m))]
         if self._adopt(decoded):
             # Our sensing this step was for the old grid: stay, sense the new one next step.
             return self._reply(obs, pos, self.grid)
@@ -234,8 +240,8 @@ class Robot:
         if self.params.targets and len(self.finds.states) >= self.params.targets:
             self.stopped = True  # the team's "predetermined objects" are all found
             return pos
-        lb = grid.label(pos)
-        if math.dist(grid.vertex(lb), pos) > ON_VERTEX * grid.side:  # offset_from_vertex
+        lb = grid.snap_point(pos[0], pos[1], ON_VERTEX)  # the vertex the robot stands on
+        if lb is None:
             # Not on a vertex (a stage-1 move was refused): get onto the grid first.
             self.stopped = False
             return self._nearest_free_vertex(obs, pos, yield_to_lower=False)
@@ -252,7 +258,7 @@ class Robot:
             self.edges.mark(here, 1 + mask)
         # where each perceived neighbour stands, as its link worked out (range and bearing)
         others = {peer: link.peer for peer, link in self._geometry[obs.step][1].items()}
-        view = policy.View(here, tuple(candidates), self.robot_map, grid, tuple(unreachable),
+        view = policy.View(here, candidates, self.robot_map, grid, unreachable,
                            others, self._claims(decoded), obs.step, self.visits.states,
                            self.edges.states)
         nxt = self.policy.choose(view)
@@ -263,8 +269,8 @@ class Robot:
         self.stopped = nxt is None
         return pos if nxt is None else grid.vertex(nxt)
 
-    def _take_in(self, obs: Observation, here: Label, grid: Grid) -> tuple[list[Label],
-                                                                         list[Label]]:
+    def _take_in(self, obs: Observation, here: Label, grid: Grid) -> tuple[tuple[Label, ...],
+                                                                         tuple[Label, ...]]:
         """Mark what the robot senses from `here` on its map: its free, reachable neighbours
         (the candidates of eq. 4) and the free ones it cannot reach.
 
@@ -277,7 +283,7 @@ class Robot:
         if key is not None and self._sensed_grid is grid:
             kept = memo.get(here)
             if kept is not None and kept[0] == key:
-                return list(kept[1]), list(kept[2])
+                return kept[1], kept[2]
         candidates: list[Label] = []
         unreachable: list[Label] = []
         sensed = obs.sensed
@@ -293,11 +299,12 @@ class Robot:
                     candidates.append(label)
                 else:
                     unreachable.append(label)
+        taken = tuple(candidates), tuple(unreachable)
         if key is not None and self._sensed_grid is grid:
             if len(memo) >= SENSED_MEMO:
                 memo.clear()
-            memo[here] = (key, tuple(candidates), tuple(unreachable))
-        return candidates, unreachable
+            memo[here] = (key, *taken)
+        return taken
 
     def _claims(self, decoded: list[Decoded]) -> dict[int, Label]:
         return {d.sender: d.target for d in decoded
@@ -429,13 +436,13 @@ class Robot:
         _, links = self._geometry[obs.step]
         claim = self.policy.target if self.stage == SEARCH and self.grid is not None else None
         outbox = []
+        patience = 2 + 2 * self.params.max_delay  # an ack is back this long after its message
+        peers = self.peers
         for peer in sorted(links):
             link = links[peer]
-            ledger = self._ledger(peer)
+            ledger = peers.get(peer) or self._ledger(peer)
             fragment, visits, edges, finds = NO_MAP, NO_VALUES, NO_VALUES, NO_VALUES
             if self._shares_with(ledger):
-                # an ack is back 2 + 2 * delay steps after the message went out
-                patience = 2 + 2 * self.params.max_delay
                 delta = ledger.outgoing(self.robot_map, obs.step, patience)
                 if delta:
                     fragment = MapFragment(tuple(delta), tuple(delta.values()))

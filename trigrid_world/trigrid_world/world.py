@@ -429,8 +429,11 @@ class World:
             c = (math.floor(p[0] / cell), math.floor(p[1] / cell))
             near = blocks.get(c)
             if near is None:
-                near = blocks[c] = sorted(j for dx in (-1, 0, 1) for dy in (-1, 0, 1)
-                                          for j in buckets.get((c[0] + dx, c[1] + dy), ()))
+                near = blocks[c] = []
+                for dx in (-1, 0, 1):
+                    for dy in (-1, 0, 1):
+                        near += buckets.get((c[0] + dx, c[1] + dy), ())
+                near.sort()
             found = []
             for j in near:
                 if j == i:
@@ -599,7 +602,7 @@ class World:
         f = self.frames[i]
         x, y = f.from_world(self.positions[i])
         sensed, key = self._sense(i)
-        near = self._targets_near(i)
+        near = self._targets_near(i) if self.targets else ()
         return Observation(
             step=self.k,
             robot_id=i,
