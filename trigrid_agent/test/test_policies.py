@@ -192,6 +192,28 @@ def test_split_alone_hugs_what_is_done_then_follows_its_heading():
         assert p.choose(view(fresh, (0, 0))) == want
 
 
+def test_split_takes_of_its_nearest_ground_what_a_sweep_would_take():
+    """Robot 1 owns all six neighbours (robot 2 stands three steps off): of those, equally
+    near and equally enclosed, it takes the one along its heading, whatever order its
+    search found them in; a neighbour bordering more done vertices wins over the heading."""
+    fresh = visited_among_open((0, 0))
+    peer = {2: GRID.vertex((-3, 0))}
+    for heading, want in [(0.0, (1, 0)), (np.pi / 3, (0, 1)), (-2 * np.pi / 3, (0, -1)),
+                          (2 * np.pi / 3, (-1, 1))]:
+        for seed in range(6):                         # the search's neighbour order varies
+            p = policy.make("split", np.random.default_rng(seed), 1)
+            p.heading = heading + 0.1
+            assert p.choose(view(fresh, (0, 0), others=peer)) == want
+            assert p.target == want
+    hugged = visited_among_open((0, 0))
+    for v in [(1, 1), (2, 0), (2, -1)]:
+        hugged.mark(v, BLOCKED)                       # (1, 0) borders four done vertices
+    for seed in range(6):
+        p = policy.make("split", np.random.default_rng(seed), 1)
+        p.heading = np.deg2rad(40)                    # heading nearer (0, 1): still (1, 0)
+        assert p.choose(view(hugged, (0, 0), others=peer)) == (1, 0)
+
+
 def test_split_heads_away_from_q_the_teams_centre():
     fresh = visited_among_open((2, 1))
     p = policy.make("split", np.random.default_rng(0), 1)
