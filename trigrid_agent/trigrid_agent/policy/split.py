@@ -6,14 +6,14 @@ robot nearest to it along the grid — itself, a robot it perceives within rc (r
 bearing), or the target that robot declared over the radio — ties to the lower id. The robot
 heads for the nearest vertex that falls to itself, and of several at that distance for the one
 a lone robot's sweep (below) would take: a robot that keeps to its heading within its own
-ground leaves less behind it to come back for (at 12 robots 5-10 % fewer steps on the shipped
-maps than ties broken by bordering vertices alone). Where nothing falls to it, it takes an
-unvisited neighbour as far from the others as it can, or else heads for the frontier vertex
-with the fewest robots it perceives nearer to it than itself, the nearest of those (the rank
-of MinPos, Bautin et al. 2012): robots left without ground of their own fan out to different
-parts of the frontier instead of queueing behind the same robot. A vertex a
-peer stands on or declared is treated as visited: the map learns of such a visit only a step
-or two later (the radio's latency).
+ground leaves less behind it to come back for (at 12 robots 4-10 % fewer steps than ties broken
+by bordering vertices alone on six of the seven maps of the README's table). Where nothing falls
+to it, it takes an unvisited neighbour as far from the others as it can, or else heads for the
+frontier vertex with the fewest robots it perceives nearer to it than itself, the nearest of
+those (the rank of MinPos, Bautin et al. 2012): robots left without ground of their own fan out
+to different parts of the frontier instead of queueing behind the same robot. A vertex a peer
+stands on or declared is treated as visited: the map learns of such a visit only a step or two
+later (the radio's latency).
 
 A robot that hears nobody sweeps on its own: the unvisited neighbour that borders most visited
 or blocked vertices (so it leaves no holes to come back for), plus `HEADING` times the cosine
@@ -149,7 +149,7 @@ class Split(Nearest):
             near = min(dist[v] for v in mine)
             mine = [v for v in mine if dist[v] == near]
             score = dict(zip(mine, self._sweep_score(view, mine), strict=True))
-            best = min(mine, key=lambda v: -score[v])
+            best = max(mine, key=score.__getitem__)       # the first of equal scores
         elif not found:
             return self.follow(view)
         elif unvisited:
