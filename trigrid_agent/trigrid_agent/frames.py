@@ -52,14 +52,12 @@ class Link:
     A robot builds one per neighbour and step and uses each for one message each way, so what
     both directions need is worked out once, here (a cached_property took a lock per link)."""
 
-    __slots__ = ("own", "range", "bearing", "peer", "_px", "_py", "_out", "_back")
+    __slots__ = ("own", "range", "bearing", "peer", "_out", "_back")
 
     def __init__(self, own: Point, range: float, bearing: float) -> None:
         self.own, self.range, self.bearing = own, range, bearing
         # the other robot's position in our frame: the link frame's origin
-        self._px = own[0] + range * math.cos(bearing)
-        self._py = own[1] + range * math.sin(bearing)
-        self.peer = (self._px, self._py)
+        self.peer = (own[0] + range * math.cos(bearing), own[1] + range * math.sin(bearing))
         out, back = -bearing, bearing + math.pi   # the sender's turn, the receiver's
         self._out = (math.cos(out), math.sin(out))
         self._back = (math.cos(back), math.sin(back))
@@ -70,7 +68,8 @@ class Link:
     # Sender side: own frame -> F_(self, other); origin at the other robot.
     def encode_point(self, x: float, y: float) -> Point:
         c, s = self._out
-        dx, dy = x - self._px, y - self._py
+        px, py = self.peer
+        dx, dy = x - px, y - py
         return (c * dx - s * dy, s * dx + c * dy)
 
     def encode_angle(self, a: float) -> float:

@@ -246,8 +246,7 @@ class Robot:
             self.stopped = False
             return self._nearest_free_vertex(obs, pos, yield_to_lower=False)
         here = self._labels.setdefault(lb, lb)
-        if self.robot_map.states.get(here) != VISITED:
-            self.robot_map.mark(here, VISITED)
+        self.robot_map.mark(here, VISITED)
         if self.policy.uses_visits:
             self.visits.mark(here, obs.step)
         candidates, unreachable = self._take_in(obs, here, grid)
@@ -287,15 +286,13 @@ class Robot:
         candidates: list[Label] = []
         unreachable: list[Label] = []
         sensed = obs.sensed
-        get, mark = self.robot_map.states.get, self.robot_map.mark
+        mark = self.robot_map.mark
         for sv, label in zip(sensed, self._sensed_labels(sensed, grid), strict=True):
             if not sv.free:
-                if get(label, 0) < BLOCKED:
-                    mark(label, BLOCKED)
+                mark(label, BLOCKED)
             elif is_neighbour(here, label):
                 if sv.reachable:
-                    if get(label, 0) < OPEN:
-                        mark(label, OPEN)
+                    mark(label, OPEN)
                     candidates.append(label)
                 else:
                     unreachable.append(label)
@@ -437,10 +434,9 @@ class Robot:
         claim = self.policy.target if self.stage == SEARCH and self.grid is not None else None
         outbox = []
         patience = 2 + 2 * self.params.max_delay  # an ack is back this long after its message
-        peers = self.peers
         for peer in sorted(links):
             link = links[peer]
-            ledger = peers.get(peer) or self._ledger(peer)
+            ledger = self._ledger(peer)
             fragment, visits, edges, finds = NO_MAP, NO_VALUES, NO_VALUES, NO_VALUES
             if self._shares_with(ledger):
                 delta = ledger.outgoing(self.robot_map, obs.step, patience)

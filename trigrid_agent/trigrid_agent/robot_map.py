@@ -33,7 +33,10 @@ class Raises:
         return self.states.get(label, 0)
 
     def mark(self, label: Label, value: int) -> bool:
-        """Raise a vertex to `value`; False when it already held as much."""
+        """Raise a vertex to `value`; False when it already held as much (most marks of a
+        step: a robot marks again what it sensed before, so that case costs one lookup)."""
+        if value <= self.states.get(label, 0):
+            return False
         return self.merge(((label, value),)) > 0
 
     def merge(self, entries: Iterable[tuple[Label, int]]) -> int:
@@ -70,6 +73,12 @@ class RobotMap(Raises):
             self.open_count += (state == OPEN) - (old == OPEN)
             self.visited_count += state == VISITED
         return raised
+
+    def mark(self, label: Label, value: int) -> bool:
+        """Raises.mark; an unknown state is refused whether or not it would raise."""
+        if value in STATES and value <= self.states.get(label, 0):
+            return False
+        return self.merge(((label, value),)) > 0
 
     def has_unvisited(self) -> bool:
         return self.open_count > 0

@@ -13,6 +13,7 @@ import bisect
 import functools
 import heapq
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -276,10 +277,10 @@ def _moved(g: Grid, world: Sensed, labels: tuple[Label, ...]) -> list[Label]:
     return [(a + da, b + db) for a, b in labels]
 
 
-def _labelled(g: Grid, world: Sensed) -> list[SensedVertex]:
-    """Sensed vertices of g (world frame) with their labels in g."""
-    return [SensedVertex(lb[0], lb[1], free, reachable)
-            for lb, (_, _, free, reachable) in zip(_labels_of(g, world), world, strict=True)]
+def _vertices(labels: Iterable[Label], world: Sensed) -> tuple[SensedVertex, ...]:
+    """A sensing as the robot gets it: each vertex's label with its two flags."""
+    return tuple(SensedVertex(lb[0], lb[1], v[2], v[3])
+                 for lb, v in zip(labels, world, strict=True))
 
 
 @dataclass
@@ -489,9 +490,7 @@ class World:
                 # shared from another grid: the same lattice, turned alike (the shared key
                 # holds the turn), so its labels are ours moved by one offset
                 labels = _moved(g, world, labels) if shared is not None else _labels_of(g, world)
-            local = tuple(SensedVertex(lb[0], lb[1], v[2], v[3])
-                          for lb, v in zip(labels, world, strict=True))
-            seen[key] = (local, world)
+            seen[key] = (_vertices(labels, world), world)
         local, world = seen[key]
         self._sensed_now[i] = (p, world)
         return local, key
@@ -530,7 +529,8 @@ class World:
 
     def _sense_fresh(self, g: Grid, p: XY) -> list[SensedVertex]:
         """Sensing with no cache, shared or own: what the tests hold the caches to."""
-        return _labelled(g, self._sense_world(g, p))
+        world = self._sense_world(g, p)
+        return list(_vertices(_labels_of(g, world), world))
 
     def _shared_key(self, i: int, g: Grid, p: XY) -> tuple[Label, int] | None:
         """Robots on the common grid sense the same from the same vertex: its label and the
@@ -602,7 +602,7 @@ class World:
         f = self.frames[i]
         x, y = f.from_world(self.positions[i])
         sensed, key = self._sense(i)
-        near = self._targets_near(i) if self.targets else ()
+        near = self._targets_near(i)
         return Observation(
             step=self.k,
             robot_id=i,
