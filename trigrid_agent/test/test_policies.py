@@ -269,6 +269,40 @@ def test_searches_match_brute_force(cells, seed):
                               for sid, lb in peers)
 
 
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.tuples(st.integers(-5, 5), st.integers(-5, 5), st.sampled_from(
+    [BLOCKED, OPEN, VISITED])), max_size=80), st.integers(0, 10 ** 6))
+def test_one_source_searches_are_the_many_source_search_from_it_alone(cells, seed):
+    # search and ranks' distances have loops of their own (no owners kept); a run stays the
+    # same only while they give what _bfs gives: the same vertices, parents and finds in the
+    # same order, with blocked edges, unknown vertices and any depth
+    m = RobotMap()
+    for a, b, s in cells:
+        m.mark((a, b), s)
+    rng = np.random.default_rng(seed)
+    start = (int(rng.integers(-5, 6)), int(rng.integers(-5, 6)))
+    blocked = set()
+    for _ in range(int(rng.integers(0, 15))):
+        u = (int(rng.integers(-5, 6)), int(rng.integers(-5, 6)))
+        da, db = NEIGHBOUR_OFFSETS[int(rng.integers(6))]
+        blocked |= {(u, (u[0] + da, u[1] + db)), ((u[0] + da, u[1] + db), u)}
+    order = tuple(NEIGHBOUR_OFFSETS[i] for i in rng.permutation(6))
+    for unknown in (False, True):
+        for stop in (False, True):
+            got = paths.search(m, start, blocked, order, unknown, stop)
+            dist, parent, _, found = paths._bfs(m, [(0, start)], blocked, order, unknown, stop)
+            assert list(got[0].items()) == list(dist.items())
+            assert list(got[1].items()) == list(parent.items())
+            assert got[2] == found
+        box = paths._box(m) if unknown else None
+        for depth in range(5):
+            want = paths._bfs(m, [(0, start)], blocked, NEIGHBOUR_OFFSETS, unknown, False,
+                              depth)[0]
+            got_d = paths._levels(m, start, paths._cut(blocked), box, NEIGHBOUR_OFFSETS,
+                                  False, depth)[0]
+            assert got_d == want
+
+
 def test_territory_gives_every_nearest_vertex_of_its_own_however_it_was_reached():
     # visited up to one step from (0, 0), open at two and three: the twelve open vertices two
     # steps away are found from six different parents; the search stops once that level is

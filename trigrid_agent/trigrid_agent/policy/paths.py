@@ -31,6 +31,14 @@ def _box(robot_map: RobotMap) -> tuple[int, int, int, int]:
     return min(a) - 1, max(a) + 1, min(b) - 1, max(b) + 1
 
 
+def _cut(blocked: Collection[Edge]) -> dict[Label, set[Label]]:
+    """Blocked edges by their first vertex."""
+    cut: dict[Label, set[Label]] = {}
+    for u, w in blocked:
+        cut.setdefault(u, set()).add(w)
+    return cut
+
+
 def _bfs(
     robot_map: RobotMap,
     sources: list[tuple[int, Label]],
@@ -41,18 +49,16 @@ def _bfs(
     limit: int | None = None,
     nearest_of: int | None = None,
 ) -> tuple[dict[Label, int], dict[Label, Label], dict[Label, int], list[Label]]:
-    """Breadth-first search from every (id, vertex) source at once, the one loop behind
-    `search`, `territory` and `ranks`: (distance, parent, id of the nearest source, OPEN
-    vertices in the order found), out to `limit` steps, or with `nearest_of` to the distance
+    """Breadth-first search from every (id, vertex) source at once, behind `territory`:
+    (distance, parent, id of the nearest source, OPEN vertices in the order found), out to
+    `limit` steps, or with `nearest_of` to the distance
     of the first OPEN vertex that falls to that source. Sources enter the queue in id order
     and every level of the queue keeps that order, so a vertex at equal distance from two
     sources goes to the lower id. The policies run it several times a robot-step: it is
     written for speed (locals, blocked edges by their first vertex)."""
     get = robot_map.states.get
     a0, a1, b0, b1 = _box(robot_map) if unknown else (0, -1, 0, -1)
-    cut: dict[Label, set[Label]] = {}
-    for u, w in blocked:
-        cut.setdefault(u, set()).add(w)
+    cut = _cut(blocked)
     dist: dict[Label, int] = {}
     parent: dict[Label, Label] = {}
     owner: dict[Label, int] = {}
@@ -119,8 +125,52 @@ def search(
     With stop_at_first the search ends at the first OPEN vertex (the nearest one); otherwise
     it runs over the whole passable part of the map. `offsets` fixes the tie order.
     """
-    dist, parent, _, found = _bfs(robot_map, [(0, start)], blocked, offsets, unknown,
-                                  stop_at_first)
+    return _levels(robot_map, start, _cut(blocked), _box(robot_map) if unknown else None,
+                   offsets, stop_at_first)
+
+
+def _levels(robot_map: RobotMap, start: Label, cut: dict[Label, set[Label]],
+            box: tuple[int, int, int, int] | None, offsets: tuple[Label, ...],
+            stop_at_first: bool, depth: int | None = None,
+            ) -> tuple[dict[Label, int], dict[Label, Label], list[Label]]:
+    """`_bfs` from one source, level by level and keeping no owners: the same vertices,
+    parents and finds in the same order (`box`: unknown vertices inside it are passable, as
+    `unknown` makes them; `depth`: as `limit`). Split runs it over the whole map when
+    nothing falls to the robot, and once per peer for MinPos's rank, where the owners and
+    the queue's bookkeeping were a tenth of a split run."""
+    get = robot_map.states.get
+    dist = {start: 0}
+    parent: dict[Label, Label] = {}
+    found: list[Label] = []
+    level = [start]
+    d = 0
+    while level and (depth is None or d < depth):
+        d += 1
+        nxt = []
+        for u in level:
+            ua, ub = u
+            cu = cut.get(u)
+            for da, db in offsets:
+                w = (ua + da, ub + db)
+                if w in dist:
+                    continue
+                s = get(w, 0)
+                if box is not None:
+                    if s == BLOCKED or not (box[0] <= w[0] <= box[1]
+                                            and box[2] <= w[1] <= box[3]):
+                        continue
+                elif s < OPEN:
+                    continue
+                if cu is not None and w in cu:
+                    continue
+                dist[w] = d
+                parent[w] = u
+                if s == OPEN:
+                    found.append(w)
+                    if stop_at_first:
+                        return dist, parent, found
+                nxt.append(w)
+        level = nxt
     return dist, parent, found
 
 
@@ -187,11 +237,13 @@ def ranks(
     if not targets:
         return out
     depth = max(mine[v] for v in targets)
+    cut = _cut(blocked)
+    box = _box(robot_map) if unknown else None
     for j, lb in peers:
-        theirs, _, _, _ = _bfs(robot_map, [(j, lb)], blocked, NEIGHBOUR_OFFSETS, unknown,
-                               False, depth)
+        theirs = _levels(robot_map, lb, cut, box, NEIGHBOUR_OFFSETS, False, depth)[0]
         for v in targets:
             d = theirs.get(v)
             if d is not None and (d, j) < (mine[v], me):
                 out[v] += 1
     return out
+
