@@ -269,38 +269,75 @@ def test_searches_match_brute_force(cells, seed):
                               for sid, lb in peers)
 
 
+def queue_bfs(m, sources, blocked, offsets, unknown, stop_at_first, limit=None):
+    """The plain textbook search the policies' one loop must equal: a FIFO queue, sources
+    in id order, every vertex to the first source that reaches it."""
+    box = paths._box(m) if unknown else None
+    dist, parent, owner, found = {}, {}, {}, []
+    queue = deque()
+    for sid, lb in sorted(sources):
+        if lb not in dist:
+            dist[lb], owner[lb] = 0, sid
+            queue.append(lb)
+    while queue:
+        u = queue.popleft()
+        if limit is not None and dist[u] >= limit:
+            break
+        for da, db in offsets:
+            w = (u[0] + da, u[1] + db)
+            s = m.get(w)
+            if unknown:
+                passable = s != BLOCKED and box[0] <= w[0] <= box[1] and box[2] <= w[1] <= box[3]
+            else:
+                passable = s >= OPEN
+            if w in dist or not passable or (u, w) in blocked:
+                continue
+            dist[w], parent[w], owner[w] = dist[u] + 1, u, owner[u]
+            if s == OPEN:
+                found.append(w)
+                if stop_at_first:
+                    return dist, parent, owner, found
+            queue.append(w)
+    return dist, parent, owner, found
+
+
 @settings(max_examples=80, deadline=None)
 @given(st.lists(st.tuples(st.integers(-5, 5), st.integers(-5, 5), st.sampled_from(
     [BLOCKED, OPEN, VISITED])), max_size=80), st.integers(0, 10 ** 6))
-def test_one_source_searches_are_the_many_source_search_from_it_alone(cells, seed):
-    # search and ranks' distances have loops of their own (no owners kept); a run stays the
-    # same only while they give what _bfs gives: the same vertices, parents and finds in the
-    # same order, with blocked edges, unknown vertices and any depth
+def test_the_search_loop_is_a_plain_queue_search(cells, seed):
+    # paths._bfs goes level by level and keeps owners only for several sources; a run stays
+    # the same only while it gives what a plain queue search gives: the same vertices,
+    # parents, owners and finds in the same order, with blocked edges, unknown vertices and
+    # any depth
     m = RobotMap()
     for a, b, s in cells:
         m.mark((a, b), s)
     rng = np.random.default_rng(seed)
-    start = (int(rng.integers(-5, 6)), int(rng.integers(-5, 6)))
+
+    def label():
+        return int(rng.integers(-5, 6)), int(rng.integers(-5, 6))
     blocked = set()
     for _ in range(int(rng.integers(0, 15))):
-        u = (int(rng.integers(-5, 6)), int(rng.integers(-5, 6)))
+        u = label()
         da, db = NEIGHBOUR_OFFSETS[int(rng.integers(6))]
         blocked |= {(u, (u[0] + da, u[1] + db)), ((u[0] + da, u[1] + db), u)}
     order = tuple(NEIGHBOUR_OFFSETS[i] for i in rng.permutation(6))
-    for unknown in (False, True):
-        for stop in (False, True):
-            got = paths.search(m, start, blocked, order, unknown, stop)
-            dist, parent, _, found = paths._bfs(m, [(0, start)], blocked, order, unknown, stop)
-            assert list(got[0].items()) == list(dist.items())
-            assert list(got[1].items()) == list(parent.items())
-            assert got[2] == found
-        box = paths._box(m) if unknown else None
-        for depth in range(5):
-            want = paths._bfs(m, [(0, start)], blocked, NEIGHBOUR_OFFSETS, unknown, False,
-                              depth)[0]
-            got_d = paths._levels(m, start, paths._cut(blocked), box, NEIGHBOUR_OFFSETS,
-                                  False, depth)[0]
-            assert got_d == want
+    for k in (1, 2, 3):
+        sources = [(int(rng.integers(4)), label()) for _ in range(k)]
+        for unknown in (False, True):
+            box = paths._box(m) if unknown else None
+            for stop, limit in ((False, None), (True, None), (False, 0), (False, 2), (False, 4)):
+                want = queue_bfs(m, sources, blocked, order, unknown, stop, limit)
+                got = paths._bfs(m, sources, paths._cut(blocked), box, order, stop, limit)
+                assert list(got[0].items()) == list(want[0].items())
+                assert list(got[1].items()) == list(want[1].items())
+                assert got[3] == want[3]
+                if len({lb for _, lb in sources}) > 1:
+                    assert got[2] == want[2]
+        start = sources[0][1]
+        dist, parent, _, found = queue_bfs(m, [(0, start)], blocked, order, False, False)
+        assert paths.search(m, start, blocked, order, stop_at_first=False) == (dist, parent,
+                                                                               found)
 
 
 def test_territory_gives_every_nearest_vertex_of_its_own_however_it_was_reached():

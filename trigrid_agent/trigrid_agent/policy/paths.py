@@ -10,7 +10,6 @@ bounding box are allowed too: the robot's sensing fills the gap as it goes.
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Collection
 
 from ..grid import NEIGHBOUR_OFFSETS, Label
@@ -42,113 +41,51 @@ def _cut(blocked: Collection[Edge]) -> dict[Label, set[Label]]:
 def _bfs(
     robot_map: RobotMap,
     sources: list[tuple[int, Label]],
-    blocked: Collection[Edge],
+    cut: dict[Label, set[Label]],
+    box: tuple[int, int, int, int] | None,
     offsets: tuple[Label, ...],
-    unknown: bool,
     stop_at_first: bool,
     limit: int | None = None,
     nearest_of: int | None = None,
 ) -> tuple[dict[Label, int], dict[Label, Label], dict[Label, int], list[Label]]:
-    """Breadth-first search from every (id, vertex) source at once, behind `territory`:
-    (distance, parent, id of the nearest source, OPEN vertices in the order found), out to
-    `limit` steps, or with `nearest_of` to the distance
-    of the first OPEN vertex that falls to that source. Sources enter the queue in id order
-    and every level of the queue keeps that order, so a vertex at equal distance from two
-    sources goes to the lower id. The policies run it several times a robot-step: it is
-    written for speed (locals, blocked edges by their first vertex)."""
+    """Breadth-first search from every (id, vertex) source at once, level by level, the one
+    loop behind `search`, `territory` and `ranks`: (distance, parent, id of the nearest
+    source, OPEN vertices in the order found), out to `limit` steps, or with `nearest_of`
+    to the distance of the first OPEN vertex that falls to that source. Blocked edges come
+    by their first vertex (`cut`); with `box`, unknown vertices inside it are passable.
+    Sources enter in id order and every level keeps that order, so a vertex at equal
+    distance from two sources goes to the lower id. The policies run it several times a
+    robot-step, so it is written for speed, and keeps owners only where they are read
+    (several sources, or `nearest_of`): split runs one-source searches over the whole map,
+    and one per peer for MinPos's rank, and owners there were a tenth of a split run."""
     get = robot_map.states.get
-    a0, a1, b0, b1 = _box(robot_map) if unknown else (0, -1, 0, -1)
-    cut = _cut(blocked)
     dist: dict[Label, int] = {}
     parent: dict[Label, Label] = {}
     owner: dict[Label, int] = {}
     found: list[Label] = []
-    queue: deque[Label] = deque()
+    level: list[Label] = []
     for sid, lb in sorted(sources):
         if lb not in dist:
             dist[lb], owner[lb] = 0, sid
-            queue.append(lb)
-    depth = -1 if limit is None else limit
-    pop, push = queue.popleft, queue.append
+            level.append(lb)
+    track = len(level) > 1 or nearest_of is not None
+    ou = owner[level[0]] if level else 0
     # with nearest_of: how many queued vertices are that source's; at none, nothing more
     # can fall to it (a vertex goes to its parent's source), so the search may end
-    ours = sum(owner[lb] == nearest_of for lb in queue)
-    while queue:
-        u = pop()
-        du = dist[u] + 1
-        if du > depth >= 0:
-            break                                  # the queue is in order of distance
-        ua, ub = u
-        ou = owner[u]
-        if ou == nearest_of:
-            ours -= 1
-        cu = cut.get(u)
-        for da, db in offsets:
-            w = (ua + da, ub + db)
-            if w in dist:
-                continue
-            s = get(w, 0)
-            if unknown:
-                if s == BLOCKED or not (a0 <= w[0] <= a1 and b0 <= w[1] <= b1):
-                    continue
-            elif s < OPEN:
-                continue
-            if cu is not None and w in cu:
-                continue
-            dist[w] = du
-            parent[w] = u
-            owner[w] = ou
-            if s == OPEN:
-                found.append(w)
-                if stop_at_first:
-                    return dist, parent, owner, found
-                if ou == nearest_of and depth < 0:
-                    depth = du                     # the rest of this level, then stop
-            push(w)
-            if ou == nearest_of:
-                ours += 1
-        if not ours and nearest_of is not None and depth < 0:
-            break                                  # none of ours left: none will be found
-    return dist, parent, owner, found
-
-
-def search(
-    robot_map: RobotMap,
-    start: Label,
-    blocked: Collection[Edge] = (),
-    offsets: tuple[Label, ...] = NEIGHBOUR_OFFSETS,
-    unknown: bool = False,
-    stop_at_first: bool = True,
-) -> tuple[dict[Label, int], dict[Label, Label], list[Label]]:
-    """Breadth-first search from `start`: (distance, parent, OPEN vertices in order found).
-
-    With stop_at_first the search ends at the first OPEN vertex (the nearest one); otherwise
-    it runs over the whole passable part of the map. `offsets` fixes the tie order.
-    """
-    return _levels(robot_map, start, _cut(blocked), _box(robot_map) if unknown else None,
-                   offsets, stop_at_first)
-
-
-def _levels(robot_map: RobotMap, start: Label, cut: dict[Label, set[Label]],
-            box: tuple[int, int, int, int] | None, offsets: tuple[Label, ...],
-            stop_at_first: bool, depth: int | None = None,
-            ) -> tuple[dict[Label, int], dict[Label, Label], list[Label]]:
-    """`_bfs` from one source, level by level and keeping no owners: the same vertices,
-    parents and finds in the same order (`box`: unknown vertices inside it are passable, as
-    `unknown` makes them; `depth`: as `limit`). Split runs it over the whole map when
-    nothing falls to the robot, and once per peer for MinPos's rank, where the owners and
-    the queue's bookkeeping were a tenth of a split run."""
-    get = robot_map.states.get
-    dist = {start: 0}
-    parent: dict[Label, Label] = {}
-    found: list[Label] = []
-    level = [start]
+    ours = sum(owner[lb] == nearest_of for lb in level)
+    depth = -1 if limit is None else limit
     d = 0
-    while level and (depth is None or d < depth):
+    while level:
         d += 1
-        nxt = []
+        if d > depth >= 0:
+            break
+        nxt: list[Label] = []
         for u in level:
             ua, ub = u
+            if track:
+                ou = owner[u]
+                if ou == nearest_of:
+                    ours -= 1
             cu = cut.get(u)
             for da, db in offsets:
                 w = (ua + da, ub + db)
@@ -165,12 +102,38 @@ def _levels(robot_map: RobotMap, start: Label, cut: dict[Label, set[Label]],
                     continue
                 dist[w] = d
                 parent[w] = u
+                if track:
+                    owner[w] = ou
                 if s == OPEN:
                     found.append(w)
                     if stop_at_first:
-                        return dist, parent, found
+                        return dist, parent, owner, found
+                    if ou == nearest_of and depth < 0:
+                        depth = d                  # the rest of this level, then stop
                 nxt.append(w)
+                if ou == nearest_of:
+                    ours += 1
+            if not ours and nearest_of is not None and depth < 0:
+                return dist, parent, owner, found  # none of ours left: none will be found
         level = nxt
+    return dist, parent, owner, found
+
+
+def search(
+    robot_map: RobotMap,
+    start: Label,
+    blocked: Collection[Edge] = (),
+    offsets: tuple[Label, ...] = NEIGHBOUR_OFFSETS,
+    unknown: bool = False,
+    stop_at_first: bool = True,
+) -> tuple[dict[Label, int], dict[Label, Label], list[Label]]:
+    """Breadth-first search from `start`: (distance, parent, OPEN vertices in order found).
+
+    With stop_at_first the search ends at the first OPEN vertex (the nearest one); otherwise
+    it runs over the whole passable part of the map. `offsets` fixes the tie order.
+    """
+    dist, parent, _, found = _bfs(robot_map, [(0, start)], _cut(blocked),
+                                  _box(robot_map) if unknown else None, offsets, stop_at_first)
     return dist, parent, found
 
 
@@ -215,8 +178,9 @@ def territory(
     these are what a search from us alone with the same offsets gives: each level of the
     queue is in id order, and a shortest path to a vertex that is ours crosses only vertices
     that are ours, so one search does the work of two."""
-    dist, parent, owner, found = _bfs(robot_map, [(me, start), *peers], blocked, offsets,
-                                      unknown, False, nearest_of=me)
+    dist, parent, owner, found = _bfs(robot_map, [(me, start), *peers], _cut(blocked),
+                                      _box(robot_map) if unknown else None, offsets, False,
+                                      nearest_of=me)
     return dist, parent, [v for v in found if owner[v] == me]
 
 
@@ -240,7 +204,7 @@ def ranks(
     cut = _cut(blocked)
     box = _box(robot_map) if unknown else None
     for j, lb in peers:
-        theirs = _levels(robot_map, lb, cut, box, NEIGHBOUR_OFFSETS, False, depth)[0]
+        theirs = _bfs(robot_map, [(j, lb)], cut, box, NEIGHBOUR_OFFSETS, False, depth)[0]
         for v in targets:
             d = theirs.get(v)
             if d is not None and (d, j) < (mine[v], me):
