@@ -232,9 +232,12 @@ class Robot:
         for d in decoded:
             if d.stage == SEARCH and d.origin == self.origin:
                 self.robot_map.merge(d.entries)
-                self.visits.merge(d.visits)
-                self.edges.merge(d.edges)
-                self.finds.merge(d.finds)
+                if d.visits:  # the other records travel in few runs
+                    self.visits.merge(d.visits)
+                if d.edges:
+                    self.edges.merge(d.edges)
+                if d.finds:
+                    self.finds.merge(d.finds)
         for t in obs.targets:
             self.finds.mark(grid.label(t), 1)
         if self.params.targets and len(self.finds.states) >= self.params.targets:
@@ -376,20 +379,20 @@ class Robot:
         if relabel is None:  # one origin is one lattice: this cannot happen but by corruption
             self.rejected_entries += sum(map(len, (m.map, m.visits, m.edges, m.finds)))
             return decoded
-        if len(m.map):
+        if m.map.state:
             decoded.entries = self._values(relabel, m.map.labels, m.map.state)
             ledger.learn(decoded.entries)
         if m.target is not None:
             decoded.target = self._mapped(relabel, (m.target,))[0]
-        if len(m.visits):
+        if m.visits.value:
             decoded.visits = self._values(relabel, m.visits.labels, m.visits.value)
             ledger.visits.learn(decoded.visits)
-        if len(m.edges):
+        if m.edges.value:
             decoded.edges = self._values(relabel, m.edges.labels, m.edges.value)
             if not relabel.identity:
                 decoded.edges = [(lb, 1 + relabel.mask(v - 1)) for lb, v in decoded.edges]
             ledger.edges.learn(decoded.edges)
-        if len(m.finds):
+        if m.finds.value:
             decoded.finds = self._values(relabel, m.finds.labels, m.finds.value)
             ledger.finds.learn(decoded.finds)
         return decoded
@@ -434,6 +437,9 @@ class Robot:
         claim = self.policy.target if self.stage == SEARCH and self.grid is not None else None
         outbox = []
         patience = 2 + 2 * self.params.max_delay  # an ack is back this long after its message
+        # what the other records send is the same for every link of this step
+        uses_visits, uses_edges = self.policy.uses_visits, self.policy.uses_edges
+        any_finds = bool(self.finds.log)  # a target search's finds: none in most runs
         for peer in sorted(links):
             link = links[peer]
             ledger = self._ledger(peer)
@@ -442,11 +448,12 @@ class Robot:
                 delta = ledger.outgoing(self.robot_map, obs.step, patience)
                 if delta:
                     fragment = MapFragment(tuple(delta), tuple(delta.values()))
-                if self.policy.uses_visits:
+                if uses_visits:
                     visits = _fragment(ledger.visits.outgoing(self.visits, obs.step, patience))
-                if self.policy.uses_edges:
+                if uses_edges:
                     edges = _fragment(ledger.edges.outgoing(self.edges, obs.step, patience))
-                finds = _fragment(ledger.finds.outgoing(self.finds, obs.step, patience))
+                if any_finds:
+                    finds = _fragment(ledger.finds.outgoing(self.finds, obs.step, patience))
             qx, qy = link.encode_point(grid_next.qx, grid_next.qy)
             outbox.append(
                 RadioMessage(

@@ -102,7 +102,9 @@ def _batch_end(counts: Sequence[Counts]) -> int:
 
 
 def _counts(messages: Sequence[RadioMessage]) -> list[Counts]:
-    return [(len(m.map), len(m.visits), len(m.edges), len(m.finds)) for m in messages]
+    # the fragments' columns, not len() of the fragment: a __len__ in Python per field
+    return [(len(m.map.state), len(m.visits.value), len(m.edges.value), len(m.finds.value))
+            for m in messages]
 
 
 def batch_size(messages: Sequence[RadioMessage]) -> int:

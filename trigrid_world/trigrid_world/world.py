@@ -419,15 +419,18 @@ class World:
         cell = reach if reach > 0 else 1.0
         buckets: dict[tuple[int, int], list[int]] = {}
         live = sorted(self.live)
+        positions = self.positions
+        floor, hypot, atan2, two_pi = math.floor, math.hypot, math.atan2, 2 * math.pi
+        eps = 1e-9 * self.wmap.side
         for j in live:
-            q = self.positions[j]
-            buckets.setdefault((math.floor(q[0] / cell), math.floor(q[1] / cell)), []).append(j)
+            q = positions[j]
+            buckets.setdefault((floor(q[0] / cell), floor(q[1] / cell)), []).append(j)
         out: dict[int, tuple[Neighbour, ...]] = {}
         blocks: dict[tuple[int, int], list[int]] = {}  # a cell's robots and its neighbours'
         for i in live:
-            p = self.positions[i]
-            f = self.frames[i]
-            c = (math.floor(p[0] / cell), math.floor(p[1] / cell))
+            p = positions[i]
+            turn = self.frames[i].rotation  # Frame.angle_from_world, inlined
+            c = (floor(p[0] / cell), floor(p[1] / cell))
             near = blocks.get(c)
             if near is None:
                 near = blocks[c] = []
@@ -439,13 +442,12 @@ class World:
             for j in near:
                 if j == i:
                     continue
-                q = self.positions[j]
-                d = math.hypot(q[0] - p[0], q[1] - p[1])
+                q = positions[j]
+                d = hypot(q[0] - p[0], q[1] - p[1])
                 if d <= reach:
-                    valid = d > 1e-9 * self.wmap.side
-                    bearing = math.atan2(q[1] - p[1], q[0] - p[0]) if valid else 0.0
-                    b = f.angle_from_world(bearing)
-                    found.append(Neighbour(j, d, (b + math.pi) % (2 * math.pi) - math.pi, valid))
+                    valid = d > eps
+                    b = (atan2(q[1] - p[1], q[0] - p[0]) if valid else 0.0) - turn
+                    found.append(Neighbour(j, d, (b + math.pi) % two_pi - math.pi, valid))
             out[i] = tuple(found)
         return out
 
@@ -602,7 +604,7 @@ class World:
         f = self.frames[i]
         x, y = f.from_world(self.positions[i])
         sensed, key = self._sense(i)
-        near = self._targets_near(i)
+        near = self._targets_near(i) if self.targets else ()
         return Observation(
             step=self.k,
             robot_id=i,
