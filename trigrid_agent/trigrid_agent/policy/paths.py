@@ -210,4 +210,3 @@ def ranks(
             if d is not None and (d, j) < (mine[v], me):
                 out[v] += 1
     return out
-
