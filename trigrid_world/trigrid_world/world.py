@@ -429,7 +429,7 @@ class World:
         blocks: dict[tuple[int, int], list[int]] = {}  # a cell's robots and its neighbours'
         for i in live:
             p = positions[i]
-            turn = self.frames[i].rotation  # Frame.angle_from_world, inlined
+            f = self.frames[i]
             c = (floor(p[0] / cell), floor(p[1] / cell))
             near = blocks.get(c)
             if near is None:
@@ -446,7 +446,7 @@ class World:
                 d = hypot(q[0] - p[0], q[1] - p[1])
                 if d <= reach:
                     valid = d > eps
-                    b = (atan2(q[1] - p[1], q[0] - p[0]) if valid else 0.0) - turn
+                    b = f.angle_from_world(atan2(q[1] - p[1], q[0] - p[0]) if valid else 0.0)
                     found.append(Neighbour(j, d, (b + math.pi) % two_pi - math.pi, valid))
             out[i] = tuple(found)
         return out

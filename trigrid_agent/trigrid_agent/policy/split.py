@@ -145,9 +145,7 @@ class Split(Nearest):
             if found:
                 break
         if mine:
-            # the nearest of our own, and among those the one a sweep takes next
-            near = min(dist[v] for v in mine)
-            mine = [v for v in mine if dist[v] == near]
+            # territory gives only the nearest of our own: the one a sweep takes next
             score = dict(zip(mine, self._sweep_score(view, mine), strict=True))
             best = max(mine, key=score.__getitem__)       # the first of equal scores
         elif not found:
