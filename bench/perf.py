@@ -65,10 +65,13 @@ def direct(path: Path, robots: int, seed: int, steps: int, policy: str) -> dict:
     world, team = engine.build(RunParams(map=str(path), robots=robots, seed=seed, policy=policy,
                                          max_steps=steps))
     robot_steps = 0
+
+    def count(_: object, exchange: engine.Exchange) -> None:
+        nonlocal robot_steps
+        robot_steps += len(exchange.replies)
+
     t0 = time.process_time()
-    while not world.done:
-        robot_steps += len(world.live)
-        engine.step(world, team)
+    engine.drive(world, team, count)     # as run and sweep step it
     cpu = time.process_time() - t0
     s = world.summary()
     return {"steps": world.k, "ms_per_step": 1000 * cpu / world.k,

@@ -1,5 +1,7 @@
 """The direct engine: complete searches (Theorem 3.2), exact repeatability."""
 
+import gc
+
 import pytest
 
 from trigrid_world import engine
@@ -83,3 +85,41 @@ def test_a_robot_that_remembers_a_sensing_moves_as_one_that_takes_it_in_afresh(
         trajectories[run] = (world.trajectory, world.summary())
     assert trajectories["keyed"] == trajectories["unkeyed"]
     assert afresh["keyed"] < afresh["unkeyed"], afresh  # the memo was used
+
+
+@pytest.mark.parametrize("params", [
+    RunParams(map="paper_like", robots=5, seed=2, policy=p) for p in
+    ("paper", "nearest", "spread", "split")
+] + [
+    RunParams(map="corridors", robots=6, seed=1, policy=p, mode="patrol", patrol_steps=150)
+    for p in ("random", "conscientious", "cycle")
+] + [
+    RunParams(map="office", robots=4, seed=3, policy="split", targets=3),
+    RunParams(map="paper_like", robots=6, seed=5, policy="split", message_loss=0.3,
+              comm_delay=2, frames="shared"),
+], ids=lambda p: f"{p.policy}-{p.mode}-{p.targets}-{p.message_loss}")
+def test_a_run_makes_no_reference_cycles(params):
+    """What lets drive() pause the cyclic collector: everything a step drops is freed by
+    reference counting, so the collector, run at the end, finds nothing left behind."""
+    world, robots = engine.build(params)
+    gc.collect()
+    with engine.collector_paused():
+        engine.drive(world, robots)
+        left = gc.collect()
+    assert world.done and world.k > 50
+    assert left == 0, f"{left} objects in reference cycles"
+
+
+def test_the_collector_is_restored_as_it_was():
+    assert gc.isenabled()
+    with pytest.raises(RuntimeError), engine.collector_paused():
+        assert not gc.isenabled()
+        raise RuntimeError
+    assert gc.isenabled()
+    gc.disable()
+    try:
+        with engine.collector_paused():
+            pass
+        assert not gc.isenabled()   # a caller that paused it keeps it paused
+    finally:
+        gc.enable()

@@ -6,7 +6,9 @@ run the ROS path gives for the same parameters; sweeps and tests use it for spee
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import gc
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 from trigrid_agent.messages import Observation, RadioMessage, StepReply
@@ -36,12 +38,30 @@ def build(params: RunParams) -> tuple[World, dict[int, Robot]]:
     return world, robots
 
 
+@contextmanager
+def collector_paused() -> Iterator[None]:
+    """CPython's cyclic garbage collector paused while a run steps, and restored after.
+
+    A step makes no reference cycles (test_engine holds every mode and policy to that), so
+    reference counting alone frees whatever a step drops; the collector would find nothing
+    and only re-scan the maps and caches the run keeps growing, 12-14 % of a 12-robot run's
+    CPU on 2,000 vertices. Nested pauses leave the outermost caller's setting in place."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
 def through_stage1(params: RunParams) -> tuple[World, dict[int, Robot]]:
     """Built and stepped until T^, its lower bound and the robots' stage-2 starts are known
     (or the run ended first): where the yardsticks of bench/policies.py take over."""
     world, robots = build(params)
-    while not world.vertices and not world.done:
-        step(world, robots)
+    with collector_paused():
+        while not world.vertices and not world.done:
+            step(world, robots)
     return world, robots
 
 
@@ -57,10 +77,11 @@ def step(world: World, robots: dict[int, Robot]) -> Exchange:
 
 def drive(world: World, robots: dict[int, Robot], on_step: StepHook | None = None) -> World:
     """Step until the world says the run is over."""
-    while not world.done:
-        exchange = step(world, robots)
-        if on_step is not None:
-            on_step(world, exchange)
+    with collector_paused():
+        while not world.done:
+            exchange = step(world, robots)
+            if on_step is not None:
+                on_step(world, exchange)
     return world
 
 

@@ -39,13 +39,14 @@ def run_direct(params: RunParams, out: Path, progress: ProgressLine, live_port: 
     recorder = DirectRecorder(out / "bag", world, params, live)
     stop = StopSignal()
     try:
-        while not world.done and not stop:
-            started = time.monotonic()
-            ex = engine.step(world, robots)
-            recorder.step(world, ex.observations, ex.inboxes, ex.replies)
-            progress.show(world.progress())
-            if live is not None:    # paced, so that a viewer sees the search happen
-                time.sleep(max(0.0, 1.0 / live_rate - (time.monotonic() - started)))
+        with engine.collector_paused():
+            while not world.done and not stop:
+                started = time.monotonic()
+                ex = engine.step(world, robots)
+                recorder.step(world, ex.observations, ex.inboxes, ex.replies)
+                progress.show(world.progress())
+                if live is not None:    # paced, so that a viewer sees the search happen
+                    time.sleep(max(0.0, 1.0 / live_rate - (time.monotonic() - started)))
     finally:
         stop.restore()
         if live is not None:
