@@ -110,6 +110,29 @@ def test_a_run_makes_no_reference_cycles(params):
     assert left == 0, f"{left} objects in reference cycles"
 
 
+def test_a_recorded_run_makes_no_reference_cycles(tmp_path, monkeypatch):
+    """`trigrid run`'s direct engine pauses the collector around the bag's writes too."""
+    from contextlib import contextmanager
+
+    from trigrid_world.progress import ProgressLine
+    from trigrid_world.runners import run_direct
+
+    left, paused = [], engine.collector_paused
+
+    @contextmanager
+    def checked():
+        gc.collect()             # what came before the steps is not theirs
+        with paused():
+            yield
+            left.append(gc.collect())
+
+    monkeypatch.setattr(engine, "collector_paused", checked)
+    summary = run_direct(RunParams(map="paper_like", robots=4, seed=3, policy="split"),
+                         tmp_path / "run", ProgressLine(quiet=True))
+    assert summary["complete"] and (tmp_path / "run" / "bag").exists()
+    assert left == [0]
+
+
 def test_the_collector_is_restored_as_it_was():
     assert gc.isenabled()
     with pytest.raises(RuntimeError), engine.collector_paused():

@@ -44,8 +44,9 @@ def collector_paused() -> Iterator[None]:
 
     A step makes no reference cycles (test_engine holds every mode and policy to that), so
     reference counting alone frees whatever a step drops; the collector would find nothing
-    and only re-scan the maps and caches the run keeps growing, 12-14 % of a 12-robot run's
-    CPU on 2,000 vertices. Nested pauses leave the outermost caller's setting in place."""
+    and only re-scan the maps and caches the run keeps growing: about 8 % of a 12-robot
+    run's CPU on 2,000 vertices, 30 % of a 200-robot run's on 20,000. Nested pauses leave
+    the outermost caller's setting in place."""
     was = gc.isenabled()
     gc.disable()
     try:

@@ -10,7 +10,7 @@ import sys
 import threading
 import time
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
 from trigrid_agent.signals import StopSignal
@@ -38,8 +38,10 @@ def run_direct(params: RunParams, out: Path, progress: ProgressLine, live_port: 
     live = live_view(live_port, world.robot_ids) if live_port else None
     recorder = DirectRecorder(out / "bag", world, params, live)
     stop = StopSignal()
+    # a live view's server thread is not held to making no cycles, and paces the run anyway
+    paused = engine.collector_paused() if live is None else nullcontext()
     try:
-        with engine.collector_paused():
+        with paused:
             while not world.done and not stop:
                 started = time.monotonic()
                 ex = engine.step(world, robots)
