@@ -232,6 +232,50 @@ def _pad(out: bytearray, size: int) -> None:
     out += bytes(-(len(out) - ENCAPSULATION) % size)
 
 
+class Writer:
+    """CDR bytes as rclpy's serializer lays them out, field by field, for messages the world
+    records every step (its ground truth, each robot's pose): a Point per robot, built and
+    serialized by rclpy, cost more than the bytes. A sequence's items are aligned only when
+    there are some, as rclpy does."""
+
+    def __init__(self) -> None:
+        self.out = bytearray(b"\x00\x01\x00\x00")
+
+    def put(self, code: str, *values: float) -> None:
+        """Values of one struct code of a single type (its size aligns them)."""
+        _pad(self.out, struct.calcsize("<" + code[-1]))
+        self.out += struct.pack("<" + code, *values)
+
+    def seq(self, code: str, values: Sequence[float]) -> None:
+        self.put("I", len(values))
+        if values:
+            self.put(f"{len(values)}{code}", *values)
+
+    def string(self, text: str) -> None:
+        b = text.encode() + b"\x00"
+        self.put("I", len(b))
+        self.out += b
+
+    def strings(self, texts: Sequence[str]) -> None:
+        self.put("I", len(texts))
+        for t in texts:
+            self.string(t)
+
+    def header(self, step: int, frame_id: str) -> None:
+        """std_msgs/Header on the step clock (convert.step_header)."""
+        self.put("iI", step, 0)
+        self.string(frame_id)
+
+    def points(self, points: Sequence[tuple[float, float]]) -> None:
+        """geometry_msgs/Point[] of plane points (z = 0)."""
+        self.put("I", len(points))
+        for x, y in points:
+            self.put("3d", x, y, 0.0)
+
+    def bytes(self) -> bytes:
+        return bytes(self.out)
+
+
 def _column(out: bytearray, code: str, values: Sequence[int]) -> None:
     _pad(out, 4)
     out += struct.pack(f"<I{len(values)}{code}", len(values), *values)

@@ -15,7 +15,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
-from trigrid_agent import convert, topics
+from trigrid_agent import convert, topics, wire_size
 from trigrid_agent.messages import Observation, RadioMessage, StepReply
 from trigrid_msgs import msg as tm
 
@@ -67,13 +67,14 @@ def opening_messages(world: World, params: RunParams) -> list[tuple[str, object]
 
 def step_messages(world: World, state: scene.SceneState) -> list[tuple[str, object]]:
     """(topic, message) of the world after its latest step: ground truth, then the viewer's
-    scene."""
+    scene. The ground truth comes serialized already (`world_state_bytes`): `serialized`
+    takes either."""
     out: list[tuple[str, object]] = [
-        (topics.WORLD_STATE, world_state_msg(world)),
-        (scene.SCENE, scene.step_markers(world, state.new(world), state.markers))]
+        (topics.WORLD_STATE, world_state_bytes(world)),
+        (scene.SCENE, scene.step_markers(world, state.new(world)))]
     if world.k % scene.KEYFRAME == 0:   # the latched map again, for live viewers joining late
         out.append((scene.SCENE_MAP, scene.map_markers(world)))
-    out += [(scene.pose_topic(i), p) for i, p in scene.poses(world, state.poses).items()]
+    out += [(scene.pose_topic(i), p) for i, p in scene.poses(world).items()]
     return out
 
 
@@ -131,6 +132,38 @@ def world_state_msg(world: World) -> tm.WorldState:
     )
 
 
+def world_state_bytes(world: World) -> bytes:
+    """What rclpy serializes of world_state_msg(world) (up to the padding bytes), written
+    field by field: building and serializing the message (two Points per robot) took 420 us
+    a step at 12 robots and 1.1 ms at 50 (office, unloaded), these bytes 115 us and 0.6 ms,
+    half of it the snapshot. test_run_record pins the two."""
+    s = world.snapshot()
+    w = wire_size.Writer()
+    w.header(s.step, topics.WORLD_FRAME)
+    w.put("I", s.step)
+    w.seq("I", s.robot_ids)
+    w.points(s.positions)
+    w.seq("B", s.stages)
+    w.seq("?", s.lost)
+    w.seq("d", s.grid_theta)
+    w.points(s.grid_q)
+    w.put("2d", s.theta_spread, s.q_spread)
+    w.seq("I", s.first_visits)
+    w.seq("d", s.path_lengths)
+    w.strings(s.events)
+    w.put("2I", s.vertices, s.visited)
+    w.put("d", s.coverage)
+    w.points(s.targets)
+    w.seq("q", s.target_found_step)
+    w.seq("I", s.target_found_by)
+    return w.bytes()
+
+
+def serialized(msg: object) -> bytes:
+    """A message's CDR bytes; bytes already serialized are themselves."""
+    return msg if isinstance(msg, bytes) else serialize_message(msg)
+
+
 def clock_msg(step: int) -> Clock:
     """The run's step clock as ROS sim time, so nodes with use_sim_time follow the run."""
     return Clock(clock=convert.step_header(step, "").stamp)
@@ -157,7 +190,7 @@ class DirectRecorder:
         self._scene = scene.SceneState()
 
     def _write(self, name: str, msg: object) -> None:
-        data = serialize_message(msg)
+        data = serialized(msg)
         self.bag.write(name, data)
         if self.live is not None:
             self.live.log(name, data, self._k)

@@ -41,6 +41,7 @@ from .run_record import (
     live_view,
     opening_messages,
     run_topics,
+    serialized,
     step_messages,
     summary_msg,
     type_name,
@@ -143,7 +144,7 @@ class WorldNode(Node):
 
     # ----------------------------------------------------------- plumbing
     def _send(self, name: str, msg: object) -> None:
-        self._send_bytes(name, serialize_message(msg))
+        self._send_bytes(name, serialized(msg))
 
     def _send_bytes(self, name: str, data: bytes) -> None:
         self.bag.write(name, data)
