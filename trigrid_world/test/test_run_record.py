@@ -11,6 +11,24 @@ from trigrid_world import engine
 from trigrid_world.params import RunParams
 
 
+def _world_state_msg(world):
+    """The world's WorldState built as rclpy's message, the long way: the reference."""
+    from trigrid_agent import convert, topics
+    from trigrid_msgs import msg as tm
+
+    s = world.snapshot()
+    return tm.WorldState(
+        header=convert.step_header(s.step, topics.WORLD_FRAME), step=s.step,
+        robot_ids=list(s.robot_ids), positions=[convert.point(x, y) for x, y in s.positions],
+        stages=bytes(s.stages), lost=list(s.lost), grid_theta=list(s.grid_theta),
+        grid_q=[convert.point(x, y) for x, y in s.grid_q], theta_spread=s.theta_spread,
+        q_spread=s.q_spread, first_visits=list(s.first_visits),
+        path_lengths=list(s.path_lengths), events=list(s.events), vertices=s.vertices,
+        visited=s.visited, coverage=s.coverage,
+        targets=[convert.point(x, y) for x, y in s.targets],
+        target_found_step=list(s.target_found_step), target_found_by=list(s.target_found_by))
+
+
 @pytest.mark.parametrize("params,lose", [
     (RunParams(map="paper_like", robots=5, seed=1, policy="paper", max_steps=120), False),
     (RunParams(map="office", robots=4, seed=2, policy="split", targets=3), True),
@@ -18,12 +36,12 @@ from trigrid_world.params import RunParams
 ], ids=["paper", "targets-lost", "one-robot"])
 def test_the_ground_truth_as_bytes_is_what_rclpy_serializes(params, lose):
     """Every step of a run (stage 1 with no T^ yet, stage 2, targets found, a robot lost and
-    back, its events): the bytes decode to world_state_msg's message, and are as long as
+    back, its events): the bytes decode to the reference message, and are as long as
     rclpy's (whose padding bytes are whatever its buffer held, so not compared)."""
     from rclpy.serialization import deserialize_message, serialize_message
 
     from trigrid_msgs import msg as tm
-    from trigrid_world.run_record import world_state_bytes, world_state_msg
+    from trigrid_world.run_record import world_state_bytes
 
     world, robots = engine.build(params)
     seen = {"events": 0, "lost": 0, "targets": 0, "vertices": 0}
@@ -33,7 +51,7 @@ def test_the_ground_truth_as_bytes_is_what_rclpy_serializes(params, lose):
             world.mark_lost(2)
         if lose and world.k == 60:
             world.rejoin(2)
-        data, msg = world_state_bytes(world), world_state_msg(world)
+        data, msg = world_state_bytes(world), _world_state_msg(world)
         assert deserialize_message(data, tm.WorldState) == msg, world.k
         assert len(data) == len(serialize_message(msg)), world.k
         seen["events"] += bool(msg.events)

@@ -67,8 +67,8 @@ def opening_messages(world: World, params: RunParams) -> list[tuple[str, object]
 
 def step_messages(world: World, state: scene.SceneState) -> list[tuple[str, object]]:
     """(topic, message) of the world after its latest step: ground truth, then the viewer's
-    scene. The ground truth comes serialized already (`world_state_bytes`): `serialized`
-    takes either."""
+    scene, each as the CDR bytes rclpy would make of it (`serialized` takes those or a
+    message)."""
     out: list[tuple[str, object]] = [
         (topics.WORLD_STATE, world_state_bytes(world)),
         (scene.SCENE, scene.step_markers(world, state.new(world)))]
@@ -107,36 +107,12 @@ def run_info_msg(world: World, params: RunParams) -> tm.RunInfo:
     )
 
 
-def world_state_msg(world: World) -> tm.WorldState:
-    s = world.snapshot()
-    return tm.WorldState(
-        header=header(s.step),
-        step=s.step,
-        robot_ids=list(s.robot_ids),
-        positions=[convert.point(x, y) for x, y in s.positions],
-        stages=bytes(s.stages),
-        lost=list(s.lost),
-        grid_theta=list(s.grid_theta),
-        grid_q=[convert.point(x, y) for x, y in s.grid_q],
-        theta_spread=s.theta_spread,
-        q_spread=s.q_spread,
-        first_visits=list(s.first_visits),
-        path_lengths=list(s.path_lengths),
-        events=list(s.events),
-        vertices=s.vertices,
-        visited=s.visited,
-        coverage=s.coverage,
-        targets=[convert.point(x, y) for x, y in s.targets],
-        target_found_step=list(s.target_found_step),
-        target_found_by=list(s.target_found_by),
-    )
-
-
 def world_state_bytes(world: World) -> bytes:
-    """What rclpy serializes of world_state_msg(world) (up to the padding bytes), written
-    field by field: building and serializing the message (two Points per robot) took 420 us
-    a step at 12 robots and 1.1 ms at 50 (office, unloaded), these bytes 115 us and 0.6 ms,
-    half of it the snapshot. test_run_record pins the two."""
+    """trigrid_msgs/WorldState of the world after its latest step as rclpy serializes it (up
+    to the padding bytes), written field by field: building and serializing the message (two
+    Points per robot) took 420 us a step at 12 robots and 1.1 ms at 50 (office, unloaded),
+    these bytes 115 us and 0.6 ms, half of it the snapshot. test_run_record pins it against
+    rclpy's."""
     s = world.snapshot()
     w = wire_size.Writer()
     w.header(s.step, topics.WORLD_FRAME)
