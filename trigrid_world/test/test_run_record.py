@@ -134,3 +134,35 @@ def test_a_pose_as_bytes_is_what_rclpy_serializes(step, x, y, yaw):
                                  orientation=Quaternion(z=math.sin(yaw / 2),
                                                         w=math.cos(yaw / 2))))
     assert deserialize_message(pose_bytes(step, x, y, yaw), PoseStamped) == want
+
+
+def test_a_direct_bag_holds_what_rclpy_makes_of_each_step(tmp_path, monkeypatch):
+    """The direct engine's recorder writes every observation (with its radio inbox), outbox
+    and state as bytes: each decodes to the message convert builds of the same step."""
+    from rclpy.serialization import deserialize_message
+
+    from trigrid_agent import convert, topics
+    from trigrid_msgs import msg as tm
+    from trigrid_world.run_record import DirectRecorder
+
+    params = RunParams(map="corridors", robots=5, seed=4, policy="split", message_loss=0.2,
+                       comm_delay=1, targets=2, max_steps=80)
+    world, robots = engine.build(params)
+    rec = DirectRecorder(tmp_path / "bag", world, params)
+    written: dict[str, object] = {}
+    monkeypatch.setattr(rec, "_write", written.__setitem__)
+    heard = 0
+    while not world.done:
+        ex = engine.step(world, robots)
+        rec.step(world, ex.observations, ex.inboxes, ex.replies)
+        for i, obs in ex.observations.items():
+            r = ex.replies[i]
+            want = convert.observation_to_msg(obs, [convert.radio_to_msg(m)
+                                                    for m in ex.inboxes[i]])
+            assert deserialize_message(written[topics.observation(i)], tm.Observation) == want
+            assert deserialize_message(written[topics.outbox(i)], tm.RadioBatch) == \
+                convert.batch_to_msg(r.status.step, i, list(r.outbox))
+            assert deserialize_message(written[topics.state(i)], tm.RobotState) == \
+                convert.status_to_msg(r.status)
+            heard += bool(ex.inboxes[i])
+    assert heard > 50

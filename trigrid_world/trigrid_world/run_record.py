@@ -140,6 +140,11 @@ def serialized(msg: object) -> bytes:
     return msg if isinstance(msg, bytes) else serialize_message(msg)
 
 
+def relayed(m: RadioMessage) -> wire_size.Relayed:
+    """A radio message as the world relays it over ROS: the bytes its sender's outbox held."""
+    return wire_size.split_batch(wire_size.encode_batch(0, m.sender, [m])).messages[0]
+
+
 def clock_msg(step: int) -> Clock:
     """The run's step clock as ROS sim time, so nodes with use_sim_time follow the run."""
     return Clock(clock=convert.step_header(step, "").stamp)
@@ -176,13 +181,16 @@ class DirectRecorder:
         """One step: call after `world.advance(replies)`."""
         self._k = world.k
         self._write(topics.CLOCK, clock_msg(world.k - 1))
+        # as the ROS path writes them, bytes without rclpy objects (wire_size): built as
+        # messages, they took the recorder as long as the engine's step at 12 robots
         for i in sorted(observations):
-            self._write(topics.observation(i), convert.observation_to_msg(
-                observations[i], [convert.radio_to_msg(r) for r in inboxes[i]]))
+            radio = [relayed(m) for m in inboxes[i]]
+            self._write(topics.observation(i), wire_size.encode_observation(
+                observations[i], topics.odom_frame(i), radio))
         for i in sorted(replies):
             r = replies[i]
-            self._write(topics.outbox(i), convert.batch_to_msg(r.status.step, i, list(r.outbox)))
-            self._write(topics.state(i), convert.status_to_msg(r.status))
+            self._write(topics.outbox(i), wire_size.encode_batch(r.status.step, i, r.outbox))
+            self._write(topics.state(i), wire_size.encode_status(r.status))
         for name, msg in step_messages(world, self._scene):
             self._write(name, msg)
 
