@@ -165,4 +165,5 @@ def test_a_direct_bag_holds_what_rclpy_makes_of_each_step(tmp_path, monkeypatch)
             assert deserialize_message(written[topics.state(i)], tm.RobotState) == \
                 convert.status_to_msg(r.status)
             heard += bool(ex.inboxes[i])
+        assert len(rec._sent) <= 1 + params.comm_delay   # sent, and not due yet: no more
     assert heard > 50

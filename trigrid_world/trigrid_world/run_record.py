@@ -140,11 +140,6 @@ def serialized(msg: object) -> bytes:
     return msg if isinstance(msg, bytes) else serialize_message(msg)
 
 
-def relayed(m: RadioMessage) -> wire_size.Relayed:
-    """A radio message as the world relays it over ROS: the bytes its sender's outbox held."""
-    return wire_size.split_batch(wire_size.encode_batch(0, m.sender, [m])).messages[0]
-
-
 def clock_msg(step: int) -> Clock:
     """The run's step clock as ROS sim time, so nodes with use_sim_time follow the run."""
     return Clock(clock=convert.step_header(step, "").stamp)
@@ -169,6 +164,10 @@ class DirectRecorder:
         for name, msg in opening_messages(world, params):
             self._write(name, msg)
         self._scene = scene.SceneState()
+        # each outbox's messages as the world relays them over ROS (the bytes the outbox
+        # held), by the step they were sent, until they are due in their receivers' inboxes
+        self._delay = params.comm_delay
+        self._sent: dict[int, dict[tuple[int, int, int], wire_size.Relayed]] = {}
 
     def _write(self, name: str, msg: object) -> None:
         data = serialized(msg)
@@ -183,14 +182,22 @@ class DirectRecorder:
         self._write(topics.CLOCK, clock_msg(world.k - 1))
         # as the ROS path writes them, bytes without rclpy objects (wire_size): built as
         # messages, they took the recorder as long as the engine's step at 12 robots
+        step = world.k - 1                 # the step the observations and replies are of
+        # the world delivers a message 1 + comm_delay steps after it was sent, or never
+        due = self._sent.pop(step - 1 - self._delay, {})
         for i in sorted(observations):
-            radio = [relayed(m) for m in inboxes[i]]
+            radio = [due[m.sender, m.receiver, m.seq] for m in inboxes[i]]
             self._write(topics.observation(i), wire_size.encode_observation(
                 observations[i], topics.odom_frame(i), radio))
         for i in sorted(replies):
             r = replies[i]
-            self._write(topics.outbox(i), wire_size.encode_batch(r.status.step, i, r.outbox))
+            batch = wire_size.encode_batch(r.status.step, i, r.outbox)
+            self._write(topics.outbox(i), batch)
             self._write(topics.state(i), wire_size.encode_status(r.status))
+            if r.outbox:
+                self._sent.setdefault(r.status.step, {}).update(
+                    ((m.sender, m.receiver, m.seq), m)
+                    for m in wire_size.split_batch(batch).messages)
         for name, msg in step_messages(world, self._scene):
             self._write(name, msg)
 
