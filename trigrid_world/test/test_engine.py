@@ -1,6 +1,7 @@
 """The direct engine: complete searches (Theorem 3.2), exact repeatability."""
 
 import gc
+import weakref
 
 import pytest
 
@@ -131,6 +132,45 @@ def test_a_recorded_run_makes_no_reference_cycles(tmp_path, monkeypatch):
                          tmp_path / "run", ProgressLine(quiet=True))
     assert summary["complete"] and (tmp_path / "run" / "bag").exists()
     assert left == [0]
+
+
+def test_what_a_run_keeps_is_not_scanned_again_after_the_pause():
+    """The pause ends by moving what the run kept to the oldest generation: the young one is
+    empty, so the allocations right after a run start no collection (which would scan the
+    whole world, as young, to find nothing)."""
+    world, robots = engine.build(RunParams(map="paper_like", robots=5, seed=2, policy="split"))
+    starts: list[int] = []
+
+    def note(phase: str, info: dict) -> None:
+        if phase == "start":
+            starts.append(info["generation"])
+
+    gc.callbacks.append(note)
+    try:
+        with engine.collector_paused():
+            engine.drive(world, robots)
+        young = gc.get_count()[0]
+        after = [[] for _ in range(100)]   # well under the young generation's threshold
+    finally:
+        gc.callbacks.remove(note)
+    assert world.done and len(after) == 100
+    assert young < 10, young
+    assert starts == [], starts
+
+
+def test_garbage_cycles_from_before_the_pause_are_still_collected():
+    class Node:
+        pass
+
+    node = Node()
+    node.me = node                  # a cycle that only the collector frees
+    gone = weakref.ref(node)
+    del node
+    with engine.collector_paused():
+        pass
+    assert gc.get_freeze_count() == 0   # nothing is left frozen
+    gc.collect()
+    assert gone() is None
 
 
 def test_the_collector_is_restored_as_it_was():

@@ -46,13 +46,21 @@ def collector_paused() -> Iterator[None]:
     reference counting alone frees whatever a step drops; the collector would find nothing
     and only re-scan the maps and caches the run keeps growing: about 8 % of a 12-robot
     run's CPU on 2,000 vertices, 30 % of a 200-robot run's on 20,000. Nested pauses leave
-    the outermost caller's setting in place."""
+    the outermost caller's setting in place.
+
+    On the way out, whatever the run left alive moves to the oldest generation unscanned
+    (freeze, then unfreeze): otherwise the first allocation after the pause would scan every
+    object the run made and kept, its whole world, as young, to find nothing (31-51 ms after
+    a 1,000-step run of 12 robots on 2,000 vertices, 5 % of it). Garbage cycles made before
+    the pause are collected as usual, only by a full collection."""
     was = gc.isenabled()
     gc.disable()
     try:
         yield
     finally:
         if was:
+            gc.freeze()
+            gc.unfreeze()
             gc.enable()
 
 
