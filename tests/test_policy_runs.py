@@ -64,3 +64,45 @@ def test_a_robot_holds_one_label_object_per_vertex():
         assert all(mine[lb] is lb for lb in held if lb in r._labels)
         checked += sum(lb in r._labels for lb in held)
     assert checked > 1000
+
+
+def test_split_robots_share_the_walls_they_saw_and_only_those():
+    """On `apartment` thin walls part free vertices. A split robot keeps, and sends, the
+    blocked-edge mask of a vertex only where it saw such a wall (a free neighbour it cannot
+    reach); its teammates' sightings reach it over the radio, and its searches cut them."""
+    from shapely.geometry import Point
+
+    from trigrid_agent.grid import NEIGHBOUR_OFFSETS
+    from trigrid_world.world import segment_in_w
+
+    world, robots = engine.build(RunParams(map="apartment", robots=6, seed=1, policy="split"))
+    stood: dict[int, set] = {i: set() for i in robots}
+    sent = 0
+
+    def on_step(w, exchange) -> None:
+        nonlocal sent
+        for i, reply in exchange.replies.items():
+            r = robots[i]
+            if r.stage == 2 and r.grid is not None:
+                stood[i].add(r.grid.label((reply.status.x, reply.status.y)))
+            sent += sum(len(m.edges) for m in reply.outbox)
+
+    engine.drive(world, robots, on_step)
+    assert world.summary()["complete"]
+    free = world.wmap.free
+    learnt = 0
+    for i, r in robots.items():
+        g = world._world_grid(i)
+        for v, mask in r.edges.states.items():
+            p = g.vertex(v)
+            walls = [w for da, db in NEIGHBOUR_OFFSETS
+                     if free.covers(Point(w := g.vertex((v[0] + da, v[1] + db))))
+                     and not segment_in_w(free, p, w)]
+            assert walls, f"robot {i} keeps the mask of {v}, which has no wall beside it"
+            for k, (da, db) in enumerate(NEIGHBOUR_OFFSETS):
+                u = (v[0] + da, v[1] + db)
+                if (mask - 1) >> k & 1 and r.robot_map.get(u) != 1:   # not a blocked vertex
+                    assert (v, u) in r.policy.blocked
+        learnt += len(set(r.edges.states) - stood[i])
+    assert sent > 0
+    assert learnt > 0          # walls beside vertices the robot never stood on: a teammate's

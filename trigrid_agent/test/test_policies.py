@@ -214,6 +214,47 @@ def test_split_takes_of_its_nearest_ground_what_a_sweep_would_take():
         assert p.choose(view(hugged, (0, 0), others=peer)) == (1, 0)
 
 
+def strip(length: int, open_at: int) -> RobotMap:
+    """Rows b = 0 and 1 of `length` columns, visited but for (open_at, 0), walled round."""
+    m = RobotMap()
+    cells = {(a, b) for a in range(length) for b in (0, 1)}
+    for v in sorted(cells):
+        m.mark(v, OPEN if v == (open_at, 0) else VISITED)
+    for w in sorted({w for v in cells for w in neighbours(v)} - cells):
+        m.mark(w, BLOCKED)
+    return m
+
+
+def test_split_plans_around_a_wall_a_teammate_saw():
+    """A wall between free vertices (its edge leaves W) is seen only from beside it; the
+    edges record brings a teammate's sighting: a vertex and 1 + the mask of the neighbours
+    it has no free edge to. The only shortest way along row 0 crosses the wall at
+    (2, 0)-(3, 0): a robot that knows of it goes round by row 1, one that does not goes
+    straight through (and would find the wall only there)."""
+    m = strip(7, 5)
+    wall = {(2, 0): 1 + (1 << NEIGHBOUR_OFFSETS.index((1, 0)))
+            + (1 << NEIGHBOUR_OFFSETS.index((0, -1)))}     # and its blocked neighbour (2, -1)
+    crossing = {((2, 0), (3, 0)), ((3, 0), (2, 0))}
+    for seed in range(6):
+        routes = {}
+        for edges in ({}, wall):
+            p = policy.make("split", np.random.default_rng(seed), 1)
+            v = view(m, (0, 0))
+            v.edges = edges
+            route = [(0, 0), p.choose(v), *p.plan]
+            assert route[-1] == (5, 0)
+            routes[bool(edges)] = set(zip(route, route[1:], strict=False))
+        assert routes[False] & crossing                  # straight through, not knowing
+        assert not routes[True] & crossing, routes[True]  # round it, knowing
+    assert ((2, 0), (3, 0)) in p.blocked and ((3, 0), (2, 0)) in p.blocked
+    assert ((2, 0), (2, -1)) not in p.blocked           # a blocked vertex needs no cut edge
+    # entries that join the record later are taken in too
+    v = view(m, (0, 0))
+    v.edges = {**wall, (4, 1): 1 + (1 << NEIGHBOUR_OFFSETS.index((1, -1)))}
+    p.choose(v)
+    assert ((4, 1), (5, 0)) in p.blocked
+
+
 def test_split_heads_away_from_q_the_teams_centre():
     fresh = visited_among_open((2, 1))
     p = policy.make("split", np.random.default_rng(0), 1)

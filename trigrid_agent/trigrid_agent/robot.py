@@ -253,7 +253,7 @@ class Robot:
         if self.policy.uses_visits:
             self.visits.mark(here, obs.step)
         candidates, unreachable = self._take_in(obs, here, grid)
-        if self.policy.uses_edges:
+        if self.policy.uses_edges and (unreachable or self.policy.edges_everywhere):
             usable = set(candidates)
             mask = sum(1 << i for i, (da, db) in enumerate(NEIGHBOUR_OFFSETS)
                        if (here[0] + da, here[1] + db) not in usable)

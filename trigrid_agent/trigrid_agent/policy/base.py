@@ -37,7 +37,8 @@ class Policy:
     name = ""
     modes: tuple[str, ...] = ("search", "patrol")  # a search policy patrols by eq. (4) alone
     uses_visits = False  # the robot keeps last visits and shares them over the radio
-    uses_edges = False   # the robot keeps each visited vertex's blocked edges and shares them
+    uses_edges = False   # the robot keeps visited vertices' blocked edges and shares them:
+    edges_everywhere = True  # every visited vertex's, or (False) only where it saw a wall
 
     def __init__(self, rng: np.random.Generator, me: int = 0, team: int = 1) -> None:
         self.rng = rng

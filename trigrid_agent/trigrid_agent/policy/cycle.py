@@ -144,6 +144,7 @@ class Cycle(Split):
     name = "cycle"
     modes = ("patrol",)
     uses_edges = True
+    edges_everywhere = True  # the walk needs every vertex's mask, not only the walls
 
     def reset(self) -> None:
         super().reset()

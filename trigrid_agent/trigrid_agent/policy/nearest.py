@@ -27,7 +27,7 @@ class Nearest(Policy):
     def reset(self) -> None:
         self.plan: list[Label] = []
         self.planned_at = -1          # map log length when the plan was made
-        self.blocked: set[paths.Edge] = set()
+        self.blocked = paths.Cut()
 
     @property
     def target(self) -> Label | None:
@@ -35,8 +35,7 @@ class Nearest(Policy):
 
     def note_edges(self, view: View) -> None:
         for w in view.unreachable:
-            self.blocked.add((view.here, w))
-            self.blocked.add((w, view.here))
+            self.blocked.add(view.here, w)
 
     def pick_unvisited(self, view: View, unvisited: list[Label]) -> Label:
         """Eq. (4) among unvisited neighbours: uniformly at random."""

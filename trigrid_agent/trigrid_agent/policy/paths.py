@@ -30,8 +30,34 @@ def _box(robot_map: RobotMap) -> tuple[int, int, int, int]:
     return min(a) - 1, max(a) + 1, min(b) - 1, max(b) + 1
 
 
-def _cut(blocked: Collection[Edge]) -> dict[Label, set[Label]]:
+class Cut:
+    """Edges known blocked, both ways, by their first vertex: what a policy has learnt of the
+    walls, kept as it grows so that no search rebuilds it (teammates' walls make it a few
+    hundred edges on `apartment`)."""
+
+    __slots__ = ("of",)
+
+    def __init__(self, edges: Collection[Edge] = ()) -> None:
+        self.of: dict[Label, set[Label]] = {}
+        for u, w in edges:
+            self.add(u, w)
+
+    def add(self, u: Label, w: Label) -> None:
+        self.of.setdefault(u, set()).add(w)
+        self.of.setdefault(w, set()).add(u)
+
+    def __contains__(self, edge: object) -> bool:
+        u, w = edge  # type: ignore[misc]
+        return w in self.of.get(u, ())
+
+    def __len__(self) -> int:
+        return sum(map(len, self.of.values())) // 2
+
+
+def _cut(blocked: Collection[Edge] | Cut) -> dict[Label, set[Label]]:
     """Blocked edges by their first vertex."""
+    if isinstance(blocked, Cut):
+        return blocked.of
     cut: dict[Label, set[Label]] = {}
     for u, w in blocked:
         cut.setdefault(u, set()).add(w)
@@ -122,7 +148,7 @@ def _bfs(
 def search(
     robot_map: RobotMap,
     start: Label,
-    blocked: Collection[Edge] = (),
+    blocked: Collection[Edge] | Cut = (),
     offsets: tuple[Label, ...] = NEIGHBOUR_OFFSETS,
     unknown: bool = False,
     stop_at_first: bool = True,
@@ -148,7 +174,7 @@ def path_to(parent: dict[Label, Label], start: Label, goal: Label) -> list[Label
 
 
 def nearest_open(
-    robot_map: RobotMap, start: Label, blocked: Collection[Edge] = (),
+    robot_map: RobotMap, start: Label, blocked: Collection[Edge] | Cut = (),
     offsets: tuple[Label, ...] = NEIGHBOUR_OFFSETS,
 ) -> list[Label] | None:
     """A shortest path to the nearest unvisited vertex the map holds; None if there is none."""
@@ -166,7 +192,7 @@ def territory(
     me: int,
     start: Label,
     peers: list[tuple[int, Label]],
-    blocked: Collection[Edge] = (),
+    blocked: Collection[Edge] | Cut = (),
     offsets: tuple[Label, ...] = NEIGHBOUR_OFFSETS,
     unknown: bool = False,
 ) -> tuple[dict[Label, int], dict[Label, Label], list[Label]]:
@@ -190,7 +216,7 @@ def ranks(
     me: int,
     peers: list[tuple[int, Label]],
     targets: list[Label],
-    blocked: Collection[Edge] = (),
+    blocked: Collection[Edge] | Cut = (),
     unknown: bool = False,
 ) -> dict[Label, int]:
     """For each target, how many peers (id, vertex) are nearer to it than we are (`mine`: our

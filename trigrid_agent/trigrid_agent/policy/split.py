@@ -23,15 +23,22 @@ consensus: robots fan out from where they started, which is what keeps teams wit
 radio from sweeping one another's ground unknowingly.
 
 The radio carries each robot's target (`RadioMessage.target`, a label of the message's grid
-like map entries): one vertex per message. Completion is certain: the division changes as robots
-move, so after `PATIENCE` steps without a change of its map a robot commits to the plan to
-its nearest unvisited vertex, which it keeps until the map changes — and the map only
-changes finitely often.
+like map entries): one vertex per message. It also carries the walls robots have seen: a wall
+thinner than a side lies between two free vertices, and a robot learns of it only by standing
+next to it (the edge leaves W), so each robot shares, for the vertices where it saw one, that
+vertex's blocked-edge mask (`RadioMessage.edges`, the record `cycle` keeps of every vertex),
+and its searches go around the walls teammates saw instead of planning through them (on
+`apartment`, whose rooms are walled off by such walls, 7 % fewer steps at 12 robots).
+
+Completion is certain: the division changes as robots move, so after `PATIENCE` steps without
+a change of its map a robot commits to the plan to its nearest unvisited vertex, which it
+keeps until the map changes — and the map only changes finitely often.
 """
 
 from __future__ import annotations
 
 import math
+from itertools import islice
 
 from ..grid import NEIGHBOUR_OFFSETS, Label, neighbours
 from ..messages import BLOCKED, VISITED
@@ -51,9 +58,12 @@ def _enclosure(states: dict[Label, int], v: Label) -> int:
 class Split(Nearest):
     name = "split"
     heading_weight = HEADING
+    uses_edges = True         # the walls robots saw travel over the radio ...
+    edges_everywhere = False  # ... from the vertices where they saw them
 
     def reset(self) -> None:
         super().reset()
+        self.walls_at = 0  # the entries of the edges record already taken into `blocked`
         self.goal: Label | None = None
         self.idle_since = (-1, 0)  # (map log length, steps spent re-dividing at that length)
         self.heading: float | None = None  # radians, own frame
@@ -81,6 +91,26 @@ class Split(Nearest):
     @property
     def target(self) -> Label | None:
         return self.goal
+
+    def note_edges(self, view: View) -> None:
+        """The edges the robot saw leave W, and those its map's records say others saw:
+        each entry of the edges record is a vertex with 1 + the mask of its neighbours it
+        has no free edge to; a neighbour that is itself blocked needs no edge in the cut.
+        Entries only ever join the record (a vertex's mask is what its sensing gives), so
+        those after the ones taken in already are the new ones."""
+        super().note_edges(view)
+        edges = view.edges
+        if len(edges) == self.walls_at:
+            return
+        states = view.robot_map.states
+        for v, mask in islice(edges.items(), self.walls_at, None):
+            bits = mask - 1
+            for i, (da, db) in enumerate(NEIGHBOUR_OFFSETS):
+                if bits >> i & 1:
+                    w = (v[0] + da, v[1] + db)
+                    if states.get(w, 0) != BLOCKED:
+                        self.blocked.add(v, w)
+        self.walls_at = len(edges)
 
     def choose(self, view: View) -> Label | None:
         self.note_edges(view)
