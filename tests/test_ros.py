@@ -86,6 +86,8 @@ def check_against_direct(out: Path, params: RunParams, summary: dict) -> None:
     ("paper_like", 6, 3, {"policy": "nearest"}), ("corridors", 6, 1, {"policy": "spread"}),
     ("paper_like", 8, 2, {"policy": "split"}),
     ("corridors", 5, 4, {"policy": "split", "message_loss": 0.2, "comm_delay": 1}),
+    # split's walls travel in RadioMessage.edges: apartment's rooms have many
+    ("apartment", 4, 1, {"policy": "split"}),
 ])
 def test_in_process_run_completes_and_matches_direct_engine(ros_context, tmp_path, map_name,
                                                             robots, seed, extra):

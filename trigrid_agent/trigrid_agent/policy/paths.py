@@ -50,9 +50,6 @@ class Cut:
         u, w = edge  # type: ignore[misc]
         return w in self.of.get(u, ())
 
-    def __len__(self) -> int:
-        return sum(map(len, self.of.values())) // 2
-
 
 def _cut(blocked: Collection[Edge] | Cut) -> dict[Label, set[Label]]:
     """Blocked edges by their first vertex."""
