@@ -158,3 +158,50 @@ def test_not_a_bag_is_a_one_line_error(tmp_path, make):
                        timeout=60)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("params,lost,back", [
+    (dict(map="apartment", robots=2, seed=25, policy="split", comm_delay=3), 40, 90),
+    (dict(map="corridors", robots=2, seed=392, policy="cycle", message_loss=0.3, comm_delay=3,
+          mode="patrol", patrol_steps=200), 40, 90),
+    (dict(map="corridors", robots=3, seed=2, policy="cycle", comm_delay=3, mode="patrol",
+          patrol_steps=400), 30, 300),
+], ids=["search", "patrol", "patrol-covered-before"])
+def test_a_team_that_took_another_lattice_completes_and_inspect_follows(tmp_path, params, lost,
+                                                                        back):
+    """Robot 1, lost before the team had one origin, comes back on a lattice of its own (it
+    froze its grid alone), and the team takes it (lowest origin). T^ follows the team there,
+    the run completes, and the bag's replay of the world's rule gives the summary's figures,
+    the lower bound and the idleness too (in the last case T^ had been covered on the old
+    lattice: the patrol's window starts again on the new one)."""
+    from trigrid_world import engine
+    from trigrid_world.params import RunParams
+    from trigrid_world.run_record import DirectRecorder
+
+    p = RunParams(**params)
+    world, robots = engine.build(p)
+    rec = DirectRecorder(tmp_path / "bag", world, p)
+    while not world.done:
+        ex = engine.step(world, robots)
+        rec.step(world, ex.observations, ex.inboxes, ex.replies)
+        if world.k == lost:
+            world.mark_lost(1)
+        if world.k == back:
+            world.rejoin(1)
+    s = world.summary()
+    rec.close(s)
+    assert s["complete"] and s["end_reason"] != f"max_steps ({p.max_steps}) reached"
+    again = [e for es in world.events.values() for e in es if "another lattice" in e]
+    assert len(again) == 1 and f"{s['vertices']} vertices" in again[0]
+    assert s["consensus_steps"] > back and s["search_steps"] >= s["lower_bound"]
+    run = read(tmp_path / "bag")
+    run.summary = None
+    rep = report(run)
+    for key in ("consensus_steps", "search_steps", "lower_bound", "farthest_vertex", "lb_ratio",
+                "vertices", "complete"):
+        assert rep[key] == s[key], key
+    if p.mode == "patrol":
+        idle = run.idleness(run.world_map())
+        assert idle is not None and len(idle.steps) == s["patrol_steps"] == p.patrol_steps
+        assert sum(idle.average) / len(idle.average) == pytest.approx(s["idleness_average"])
+        assert max(idle.worst) == s["idleness_worst"]

@@ -145,3 +145,22 @@ def test_a_map_with_targets_refuses_another_count(tmp_path, capsys):
                      str(tmp_path / "o"), "--engine", "direct"])
     err = capsys.readouterr().err
     assert code == 2 and "places its own 3 targets" in err and not (tmp_path / "o").exists()
+
+
+def test_a_robot_that_woke_in_a_pocket_stops_and_the_run_ends():
+    """apartment, seed 72: robot 1 wakes in a pocket of two vertices walled off from the rest
+    of W. Robot 2 finds all three targets, hears of none from robot 1 and stops; robot 1,
+    told by robot 2 of unvisited vertices it can never reach, stops too (`paths.enclosed`)
+    instead of pacing its pocket until max_steps, and the run ends, saying why."""
+    from trigrid_agent.policy import paths
+
+    world, robots = engine.build(RunParams(map="apartment", robots=2, seed=72, policy="split",
+                                           message_loss=0.1, targets=3, max_steps=3000))
+    engine.drive(world, robots)
+    s = world.summary()
+    assert s["steps"] < 1000 and all(t["found_step"] is not None for t in s["targets"])
+    assert s["end_reason"] == ("all robots stopped: all 3 targets found, but robots [1] never "
+                               "heard of every find")
+    r = robots[1]
+    here = r.grid.snap_point(*world.frames[1].from_world(world.positions[1]), 0.01)
+    assert r.robot_map.has_unvisited() and paths.enclosed(r.robot_map, here, r.policy.blocked)

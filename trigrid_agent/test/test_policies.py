@@ -94,6 +94,36 @@ def test_the_paper_policy_steps_at_random_there():
     assert picks == {(5, 0), (7, 0)}
 
 
+@pytest.mark.parametrize("name", ["nearest", "spread", "split"])
+def test_a_robot_walled_in_with_what_it_visited_stops(name):
+    """A pocket of three visited vertices, walled all round, and far off an unvisited vertex
+    a teammate saw, walled in too: no way leads there, so the robot stops (eq. 5 for what it
+    can reach); with a gap in its wall (an unknown vertex) it goes on looking."""
+    m = corridor(3, range(3), ())
+    m.mark((9, 9), OPEN)
+    for w in neighbours((9, 9)):
+        m.mark(w, BLOCKED)
+    assert paths.enclosed(m, (1, 0))
+    p = policy.make(name, np.random.default_rng(0), 1)
+    for _ in range(3):
+        assert p.choose(view(m, (1, 0))) is None
+    gap = RobotMap()
+    for lb, st_ in m.states.items():
+        if lb != (1, 1):
+            gap.mark(lb, st_)
+    assert not paths.enclosed(gap, (1, 0))
+    p = policy.make(name, np.random.default_rng(0), 1)
+    assert p.choose(view(gap, (1, 0))) is not None
+
+
+def test_the_paper_policy_walks_on_in_a_pocket():
+    m = corridor(3, range(3), ())
+    m.mark((9, 9), OPEN)
+    rng = np.random.default_rng(0)
+    assert {policy.make("paper", rng).choose(view(m, (1, 0))) for _ in range(30)} == {
+        (0, 0), (2, 0)}
+
+
 def test_nearest_avoids_an_edge_it_saw_blocked():
     # an open triangle of visited vertices; the direct edge (0,0)->(1,0) leaves W
     m = RobotMap()

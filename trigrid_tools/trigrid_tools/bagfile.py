@@ -7,8 +7,10 @@ Only the run-level topics are decoded; the rest are counted.
 
 from __future__ import annotations
 
+import functools
 import json
 import struct
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -76,13 +78,60 @@ class BagRun:
 
     @property
     def consensus_step(self) -> int | None:
-        """First step after which every robot was in stage 2 on one grid."""
-        return next((s.step for s in self.steps if s.vertices > 0), None)
+        """The step after which every robot was in stage 2 on one grid, the grid T^ ended on
+        (a team that moved to another lattice agreed again then)."""
+        return self._team.consensus_step
 
     @property
     def complete_step(self) -> int | None:
-        return next((s.step for s in self.steps if s.vertices and s.visited >= s.vertices),
-                    None)
+        """The first step at which T^ was covered (since its vertices last changed)."""
+        since = self._team.since
+        if since is None:
+            return None
+        return next((s.step for s in self.steps
+                     if s.step >= since and s.vertices and s.visited >= s.vertices), None)
+
+    @functools.cached_property
+    def _team(self) -> Team:
+        """The world's rule for T^'s grid, replayed from the recorded grids alone: built on
+        the team's grid at the first step with a T^, then following the team whenever all
+        live robots stand on one grid again that is not T^'s (world.World._follow_team)."""
+        from trigrid_world.world import moved_vertices, regrid, team_grid, vertex_set
+
+        out = Team()
+        side = float(self.info.get("side", 1.0))
+        wmap: WorldMap | None = None
+        vertices: set[Label] = set()
+        last = None
+        for s in self.steps:
+            now = (s.grid_theta, s.grid_q.tobytes(), s.stages, s.lost)
+            if now == last:
+                continue  # nothing the rule reads changed since the step before
+            last = now
+            grids = [Grid(t, float(q[0]), float(q[1]), side)
+                     for t, q in zip(s.grid_theta, s.grid_q, strict=True)]
+            team = team_grid(grids, s.stages, [not lost for lost in s.lost])
+            live = [(float(p[0]), float(p[1]))
+                    for p, lost in zip(s.positions, s.lost, strict=True) if not lost]
+            if out.grid is None:
+                if s.vertices > 0 and team is not None:
+                    out.grid, out.starts = team, live
+                    out.consensus_step = out.since = s.step
+                else:
+                    last = None  # T^ comes with a step's counts: look again next step
+                continue
+            if team is None or (kind := regrid(out.grid, team)) is None:
+                continue
+            wmap = wmap or self.world_map()
+            if not vertices:
+                vertices = vertex_set(wmap, out.grid, out.starts)
+            if kind == "new":
+                out.starts, out.consensus_step, out.agreed_again = live, s.step, True
+            new = vertex_set(wmap, team, out.starts)
+            if kind == "new" or moved_vertices(out.grid, vertices, team) != new:
+                out.since = s.step
+            out.grid, vertices = team, new
+        return out
 
     @property
     def mode(self) -> str:
@@ -119,6 +168,27 @@ class BagRun:
             out.per_vertex /= len(out.steps)
         return out
 
+    @property
+    def agreed_again(self) -> bool:
+        """The team moved to another lattice after T^ was first built, and agreed again."""
+        return self._team.agreed_again
+
+    def visited_by(self, ref: Grid, vertices: Collection[Label], step: int) -> set[Label]:
+        """The vertices of `vertices` (labels of `ref`) a live stage-2 robot stood on (within
+        COVER_TOL sides) at some step up to `step`: the world's visits, replayed."""
+        from trigrid_world.world import standing_on
+
+        seen: set[Label] = set()
+        for s in self.steps:
+            if s.step > step:
+                break
+            for p, stage, lost in zip(s.positions, s.stages, s.lost, strict=True):
+                if stage == SEARCH and not lost:
+                    lb = standing_on(ref, (float(p[0]), float(p[1])))
+                    if lb in vertices:
+                        seen.add(lb)
+        return seen
+
     def initial_positions(self) -> np.ndarray:
         return self.steps[0].positions
 
@@ -128,17 +198,22 @@ class BagRun:
             self.info["side"], self.info["sensing_range"], self.info["comm_range"])
 
     def consensus_team(self, wmap: WorldMap) -> tuple[Grid, list[XY]] | None:
-        """The common grid (world frame) and the live robots' positions at the consensus
-        step, as the world took them to build T^; None if stage 1 never ended."""
-        k = self.consensus_step
-        s = next((s for s in self.steps if s.step == k), None)
-        if s is None:
-            return None
-        i = next(j for j, lost in enumerate(s.lost) if not lost)  # the lowest live id
-        ref = Grid(s.grid_theta[i], float(s.grid_q[i, 0]), float(s.grid_q[i, 1]), wmap.side)
-        live = [(float(p[0]), float(p[1]))
-                for p, lost in zip(s.positions, s.lost, strict=True) if not lost]
-        return ref, live
+        """The grid (world frame) T^ ended on and the live robots' positions it was built
+        from, as the world took them; None if stage 1 never ended. (`wmap` is the run's.)"""
+        team = self._team
+        return None if team.grid is None else (team.grid, team.starts)
+
+
+@dataclass
+class Team:
+    """What T^ was built on: the team's grid, where the robots stood, the consensus step,
+    and the step since which T^'s vertices have not changed."""
+
+    grid: Grid | None = None
+    starts: list[XY] = field(default_factory=list)
+    consensus_step: int | None = None
+    since: int | None = None
+    agreed_again: bool = False  # on another lattice than the first: some of T^ was visited
 
 
 def mcap_path(path: Path) -> Path:

@@ -290,3 +290,53 @@ def test_spreads_are_the_largest_of_all_pairs():
     assert heading_spread([0.1] * 30) == 0.0
     # the 60-degree symmetry: headings a sixth of a turn apart are one grid
     assert heading_spread([0.1 + k * math.pi / 3 for k in range(30)]) < 1e-12
+
+
+def test_t_hat_follows_the_team_to_another_grid_and_scores_its_visits_again():
+    """A team that takes another grid after T^ was built (a robot lost in stage 1 came back
+    on a grid of a lower origin) gets T^ rebuilt on it once every live robot stands on it:
+    on another lattice stage 2 starts over then, with the visits made on it already counted
+    and a bound over what is left; a grid of T^'s lattice moved so far that T^ changes
+    keeps the consensus step; one a rounding apart changes nothing but the labels."""
+    from trigrid_agent.messages import SEARCH
+    from trigrid_world.world import bound_left, vertex_distances, vertex_set
+
+    wmap = parse(BOX)
+    w = World(wmap, WorldConfig(robots=2, seed=0, frames="shared"))
+
+    def step(*moves):
+        w.advance({i: StepReply((), RobotStatus(w.k, i, SEARCH, False, g.theta, g.qx, g.qy,
+                                                *p))
+                   for i, (g, p) in enumerate(moves, start=1)})
+
+    a = Grid(0.0, 1.0, 1.0, 1.0)
+    b = Grid(0.0, 2.5, 1.5, 1.0)          # another lattice: q is no vertex of a's
+    step((a, (1.0, 1.0)), (a, (2.0, 1.0)))
+    assert (w.consensus_steps, w.reference) == (1, a)
+    assert w.visited == {(0, 0), (1, 0)}
+    step((b, (1.5, 1.5)), (a, (2.0, 1.0)))  # robot 1 on b alone: T^ stays on a
+    assert (w.consensus_steps, w.reference) == (1, a)
+    step((b, (1.5, 1.5)), (b, (2.5, 1.5)))  # the whole team on b
+    starts = [(1.5, 1.5), (2.5, 1.5)]
+    assert (w.consensus_steps, w.reference) == (3, b)
+    assert w.vertices == vertex_set(wmap, b, starts)
+    # robot 1 stood on (1.5, 1.5) already at step 2: a visit of b's T^, and a first one
+    assert w.visited == {b.label((1.5, 1.5)), b.label((2.5, 1.5))}
+    assert w.first_visits == {1: 1, 2: 1}
+    assert (w.lower_bound, w.farthest) == bound_left(vertex_distances(wmap, b, starts),
+                                                     w.visited, 2)
+    assert w.lower_bound == -(-(len(w.vertices) - 2) // 2)
+    assert "another lattice" in w.events[3][0]
+    n = len(w.vertices)
+
+    c = Grid(0.0, 2.5 - 1e-6, 1.5, 1.0)   # b moved: its vertices on x = 0 leave W
+    step((c, (1.5, 1.5)), (c, (2.5, 1.5)))
+    assert (w.consensus_steps, w.reference) == (3, c)
+    assert len(w.vertices) < n and w.vertices == vertex_set(wmap, c, starts)
+    assert w.visited == {c.label((1.5, 1.5)), c.label((2.5, 1.5))}
+    assert "T^'s lattice, moved" in w.events[4][0]
+
+    d = Grid(0.0, 2.5 - 1e-6, 1.5 + 1e-7, 1.0)  # a rounding's worth: the same vertices
+    step((d, (1.5, 1.5)), (d, (2.5, 1.5)))
+    assert (w.consensus_steps, w.reference) == (3, d)
+    assert len(w.vertices) == len(vertex_set(wmap, c, starts)) and 5 not in w.events

@@ -13,7 +13,7 @@ import bisect
 import functools
 import heapq
 import math
-from collections.abc import Iterable
+from collections.abc import Collection, Iterable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -204,10 +204,48 @@ def _covered(free: shapely.Geometry, ref: Grid, labels: list[Label]) -> list[Lab
     return [lb for lb, ok in zip(labels, shapely.covers(free, pts), strict=True) if ok]
 
 
+def team_grid(grids: Sequence[Grid | None], stages: Sequence[int],
+              live: Sequence[bool]) -> Grid | None:
+    """The team's grid (world frame), the lowest live id's, when every live robot is in
+    stage 2 on its lattice (up to AGREED): what T^ is built on; else None."""
+    team = [g for g, on in zip(grids, live, strict=True) if on]
+    if not team or any(st != SEARCH for st, on in zip(stages, live, strict=True) if on):
+        return None
+    ref = team[0]
+    return ref if ref is not None and all(
+        g is not None and same_lattice(ref, g, AGREED) for g in team[1:]) else None
+
+
+def moved_vertices(old: Grid, vertices: Iterable[Label], new: Grid) -> set[Label | None]:
+    """T^'s vertices as labels of `new` (None for one that is no vertex of it)."""
+    return {standing_on(new, old.vertex(lb)) for lb in vertices}
+
+
+def regrid(reference: Grid, team: Grid) -> str | None:
+    """How T^ follows the team when, after it was built, every live robot stands on one grid
+    again: None if that is T^'s grid (up to rounding, any labelling); "moved" if the lattice
+    is T^'s up to AGREED (the search goes on, from the same start); "new" if another lattice
+    (robots that adopt one drop their maps: the search starts over)."""
+    if same_lattice(reference, team, SHARED_TOL):
+        return None
+    return "moved" if same_lattice(reference, team, AGREED) else "new"
+
+
 def lower_bound(vertices: int, robots: int, farthest: int) -> int:
     """No team finishes sooner: each robot first-visits at most one vertex a step, and the
     farthest vertex is `farthest` steps from every robot. max(ceil((|T^| - n) / n), e)."""
     return max(-(-(vertices - robots) // robots), farthest, 0)
+
+
+def bound_left(dist: dict[Label, int], visited: Collection[Label], robots: int
+               ) -> tuple[int, int]:
+    """(lower bound, e) for a team that agreed on T^ with part of it visited already (it
+    moved to another lattice, where some of its robots had searched): max(ceil(U / n), e_U)
+    over the U vertices still unvisited, e_U the farthest of them. lower_bound() is this
+    for a T^ of which only the robots' own vertices are visited."""
+    left = [d for lb, d in dist.items() if lb not in visited]
+    far = max(left, default=0)
+    return max(-(-len(left) // robots), far), far
 
 
 def lb_ratio(search_steps: int | None, bound: int | None) -> float | None:
@@ -336,9 +374,17 @@ class World:
         self.farthest = 0                         # e: grid steps from the team to T^'s far end
         self.lower_bound: int | None = None       # no search can take fewer steps
         self.search_starts: list[Label] = []      # the live robots' vertices of T^ then
+        self._starts: list[XY] = []               # ... and where they stood
+        self._regrid_due = False                  # a grid, stage or the live set changed
+        self._dist: dict[Label, int] = {}         # T^'s grid distances from _starts
+        self._rebound = False                     # T^ came anew with visits in it
         self.visited: set[Label] = set()
         self.visits: dict[int, set[Label]] = {i: set() for i in self.robot_ids}
         self.first_visits: dict[int, int] = {i: 0 for i in self.robot_ids}
+        # every stage-2 visit, by where (world frame), for scoring again on a new T^: each
+        # robot's last step at each place, and the first (step, robot) at each place
+        self._stood: dict[int, dict[XY, int]] = {i: {} for i in self.robot_ids}
+        self._first_at: dict[XY, tuple[int, int]] = {}
         self._pending_visits: list[tuple[int, XY, int]] = []   # robot, where, at step
         self._standing: dict[XY, Label | None] = {}  # standing_on(reference, p), by p
         # patrol: each vertex's last visit by any robot, their sum (for the mean idleness)
@@ -668,7 +714,10 @@ class World:
         g = self.grids.get(i)
         if g is None or (g.theta, g.qx, g.qy) != (status.theta, status.qx, status.qy):
             self.grids[i] = Grid(status.theta, status.qx, status.qy, self.wmap.side)
-        self.stages[i] = status.stage
+            self._regrid_due = True
+        if self.stages[i] != status.stage:
+            self.stages[i] = status.stage
+            self._regrid_due = True
         self.stopped[i] = status.stopped
         self.targets_known[i] = status.targets_known
         p = self.positions[i]
@@ -710,10 +759,17 @@ class World:
         if self.consensus_steps is None and self._agreed():
             self.consensus_steps = self.k
             self._build_vertex_set()
+        elif self._regrid_due and self.reference is not None:
+            self._follow_team()
+        self._regrid_due = False
         if self.reference is not None:
             standing = self._standing
             patrol = self.config.mode == "patrol"  # only a patrol asks for the oldest visit
+            first_at = self._first_at
             for i, p, at in self._pending_visits:
+                self._stood[i][p] = at
+                if p not in first_at:
+                    first_at[p] = (at, i)
                 lb = standing.get(p, False)
                 if lb is False:  # a robot stands where robots stood before, mostly
                     if len(standing) >= STANDING_CACHE:
@@ -729,6 +785,10 @@ class World:
                     if patrol:
                         heapq.heappush(self._oldest, (at, lb))
             self._pending_visits.clear()
+            if self._rebound:
+                self._rebound = False
+                self.lower_bound, self.farthest = bound_left(self._dist, self.visited,
+                                                             len(self._starts))
             if self.complete_step is None and self.visited >= self.vertices:
                 self.complete_step = self.k
                 if self.config.mode != "patrol":
@@ -750,7 +810,12 @@ class World:
         else:
             self._stopped_run = 0
         if self._stopped_run > 2 + self.config.comm_delay:
-            self._end("all robots stopped before the search was complete")
+            if self.targets and all(self.found):
+                unaware = sorted(i for i in self.live if self.targets_known[i] < len(self.targets))
+                self._end(f"all robots stopped: all {len(self.targets)} targets found, but "
+                          f"robots {unaware} never heard of every find")
+            else:
+                self._end("all robots stopped before the search was complete")
         elif not self.live:
             self._end("every robot was lost")
         elif self.k >= self.config.max_steps:
@@ -795,12 +860,12 @@ class World:
 
     def _agreed(self) -> bool:
         """Stage 1 is over: every live robot is in stage 2, all on one grid."""
-        if not self.live or any(self.stages[i] != SEARCH for i in self.live):
-            return False
-        grids = [self._world_grid(i) for i in sorted(self.live)]
-        ref = grids[0]
-        return ref is not None and all(
-            g is not None and same_lattice(ref, g, AGREED) for g in grids[1:])
+        return self._team_grid() is not None
+
+    def _team_grid(self) -> Grid | None:
+        ids = sorted(self.live)
+        return team_grid([self._world_grid(i) for i in ids], [self.stages[i] for i in ids],
+                         [True] * len(ids))
 
     def _end(self, reason: str) -> None:
         self.done = True
@@ -808,16 +873,10 @@ class World:
 
     def _build_vertex_set(self) -> None:
         """T^: vertices of the common grid in W reachable along free edges from the robots."""
-        ref_id = min(self.live)
-        ref = self._world_grid(ref_id)
+        self._starts = [self.positions[i] for i in sorted(self.live)]
+        ref = self._world_grid(min(self.live))
         assert ref is not None
-        self.reference, self._standing = ref, {}
-        dist = vertex_distances(self.wmap, ref, [self.positions[i] for i in sorted(self.live)])
-        self.vertices = set(dist)
-        self.search_starts = [v for v in (standing_on(ref, self.positions[i])
-                                          for i in sorted(self.live)) if v in dist]
-        self.farthest = max(dist.values(), default=0)
-        self.lower_bound = lower_bound(len(dist), len(self.live), self.farthest)
+        dist = self._set_vertices(ref)
         if self.config.targets and not self.wmap.targets:
             # hidden on vertices of T^, drawn from the seed; T^ bounds how many fit
             rng = np.random.default_rng([self.config.seed, 0, 2])
@@ -831,11 +890,72 @@ class World:
                     f"T^ holds {len(pool)} vertices: {len(pool)} targets hidden, "
                     f"not {self.config.targets}")
 
+    def _set_vertices(self, ref: Grid) -> dict[Label, int]:
+        """T^ (with each vertex's grid distance from the robots), its lower bound and the
+        robots' vertices in it, on grid `ref` from where the robots stood (_starts)."""
+        self.reference, self._standing = ref, {}
+        self._sensed_shared, self._turns = {}, {}  # both keyed on the common grid's labels
+        dist = self._dist = vertex_distances(self.wmap, ref, self._starts)
+        self.vertices = set(dist)
+        self.search_starts = [v for v in (standing_on(ref, p) for p in self._starts)
+                              if v in dist]
+        self.farthest = max(dist.values(), default=0)
+        self.lower_bound = lower_bound(len(dist), len(self._starts), self.farthest)
+        return dist
+
+    def _follow_team(self) -> None:
+        """The team may stand on another grid than T^'s: a robot lost before the team had
+        one origin came back on a grid of a lower origin, and the team took it. T^ follows
+        (robots search the grid they stand on, so a T^ on the old one might never be
+        covered), every visit so far is scored again on it, and if T^'s vertices changed, its
+        coverage (and a patrol's window) starts again. `inspect` replays the same rule."""
+        old, new = self.reference, self._team_grid()
+        if old is None or new is None or (kind := regrid(old, new)) is None:
+            return
+        if kind == "new":  # stage 2 starts over: the team agreed on this grid now
+            self.consensus_steps = self.k
+            self._starts = [self.positions[i] for i in sorted(self.live)]
+            self._rebound = True  # its bound, once this step's visits are in
+        before = moved_vertices(old, self.vertices, new)
+        self._set_vertices(new)
+        self._rescore()
+        if kind == "moved" and before == self.vertices:
+            return  # the same vertices under other labels (a grid a rounding apart)
+        self.complete_step = self.patrol_end = None
+        self._idle_sum, self._idle_worst, self._idle_steps = 0.0, 0, 0
+        how = "T^'s lattice, moved" if kind == "moved" else "another lattice"
+        self.events.setdefault(self.k, []).append(
+            f"the team took another grid ({how}): T^ rebuilt on it, {len(self.vertices)} "
+            f"vertices, {len(self.visited)} of them visited before")
+
+    def _rescore(self) -> None:
+        """Every stage-2 visit so far, scored again on the new T^."""
+        ref, vertices = self.reference, self.vertices
+        assert ref is not None
+        on = {p: lb for p in self._first_at if (lb := standing_on(ref, p)) in vertices}
+        first: dict[Label, tuple[int, int]] = {}
+        for p, lb in on.items():
+            first[lb] = min(first.get(lb, self._first_at[p]), self._first_at[p])
+        self.visited = set(first)
+        self.first_visits = dict.fromkeys(self.robot_ids, 0)
+        for _, i in first.values():
+            self.first_visits[i] += 1
+        self.last_visit = {}
+        for i, stood in self._stood.items():
+            self.visits[i] = {on[p] for p in stood if p in on}
+            for p, at in stood.items():
+                if p in on:
+                    lb = on[p]
+                    self.last_visit[lb] = max(self.last_visit.get(lb, 0), at)
+        self._last_sum = sum(self.last_visit.values())
+        self._oldest = sorted((at, lb) for lb, at in self.last_visit.items())  # a heap
+
     # ------------------------------------------------------------ robot loss
     def mark_lost(self, i: int) -> None:
         if i in self.live:
             self.live.discard(i)
             self._radio_graph = None
+            self._regrid_due = True
             self.lost_at[i] = self.k
             self.events.setdefault(self.k + 1, []).append(f"robot {i} lost")
 
@@ -843,6 +963,7 @@ class World:
         if i in self.lost_at:
             self.live.add(i)
             self._radio_graph = None
+            self._regrid_due = True
             del self.lost_at[i]
             self.events.setdefault(self.k + 1, []).append(f"robot {i} rejoined")
 

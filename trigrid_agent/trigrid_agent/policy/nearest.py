@@ -5,7 +5,8 @@ follow-up and of frontier exploration), instead of eq. (4)'s random step.
 The plan is kept while the map is unchanged and its next hop is reachable, so a robot walking
 through visited vertices does not search its map every step. Completion is certain, not only
 almost sure: between two changes of the map (finitely many) every step shortens the way to a
-known unvisited vertex, and reaching one changes the map.
+known unvisited vertex, and reaching one changes the map. A robot walled in with what it has
+visited (`paths.enclosed`) stops: what it knows unvisited lies beyond its reach.
 """
 
 from __future__ import annotations
@@ -69,6 +70,11 @@ class Nearest(Policy):
             self.planned_at = len(m.log)
         if self.plan and self.plan[0] in view.candidates:
             return self.plan.pop(0)
-        # No way known (only while the sensing of a gap catches up): a random step, as eq. (4).
         self.plan = []
+        if paths.enclosed(m, view.here, self.blocked):
+            # Walled in with what it has visited (a robot that woke in a pocket of W): what
+            # it knows unvisited it can never reach, so it stops, as eq. (5) would, until
+            # its map changes (a target search needs this to end).
+            return None
+        # No way known (only while the sensing of a gap catches up): a random step, as eq. (4).
         return self.any_neighbour(view)

@@ -184,6 +184,19 @@ def nearest_open(
     return None
 
 
+def enclosed(robot_map: RobotMap, start: Label, blocked: Collection[Edge] | Cut = ()) -> bool:
+    """No unvisited vertex the map holds is reachable from `start`, nor any unknown vertex:
+    the ground the robot can reach is all visited, whatever the rest of the world holds.
+
+    The search may cross unknown vertices inside the map's bounding box grown by one, so a
+    way out of the box (which must step onto that outer ring, all unknown) is found too;
+    what it may not cross (BLOCKED vertices, edges seen to leave W) the world holds as well.
+    """
+    dist, _, found = search(robot_map, start, blocked, unknown=True)
+    get = robot_map.states.get
+    return not found and all(get(v, 0) for v in dist)
+
+
 def territory(
     robot_map: RobotMap,
     me: int,
