@@ -1,12 +1,15 @@
 """One robot's whole decision loop, pure: an Observation and an inbox in, a StepReply out.
 
 Stage 2 keeps the team on one grid even when the radio graph split during stage 1 and two
-parts froze different grids: a robot that freezes its grid stamps it with its own id (the
-grid's origin); whenever a robot hears a stage-2 neighbour whose grid has a lower origin, it
-adopts that grid exactly (a stage-1 robot adopts any stage-2 neighbour's grid). The lowest
-origin thus spreads through the team as robots meet, and merging maps is only done between
-robots with the same origin. Adopting a different lattice drops the map, whose labels no
-longer mean anything; adopting the same lattice only relabels it.
+parts froze different grids: a robot that freezes its grid stamps it with its own id and the
+step it froze it (the grid's origin, `origin_of`); whenever a robot hears a stage-2 neighbour
+whose grid has a lower origin, it adopts that grid exactly (a stage-1 robot adopts any
+stage-2 neighbour's grid). The lowest id's grid thus spreads through the team as robots meet,
+and merging maps is only done between robots with the same origin. The step makes an origin
+name one grid even when a robot restarted with its id freezes another (a ROS robot process
+restarted with no state, alone at first): that later grid loses to the team's. Adopting a
+different lattice drops the map, whose labels no longer mean anything; adopting the same
+lattice only relabels it.
 
 Step 0 is the hand-shake: the robot draws its initial heading theta(0) in [0, pi)
 (Assumption 3.1), takes q(0) = its own position, and tells the world which grid to sense.
@@ -47,6 +50,15 @@ ON_VERTEX = 1e-3  # a robot within this many sides of a vertex stands on it
 SENSED_MEMO = 4096  # vertices whose sensing a robot remembers (as the world, SENSE_CACHE)
 SNAP = 0.25       # a sensed point within this many sides of one of our vertices is that vertex
 MODES = ("search", "patrol")
+ORIGIN_STEP_BITS = 20  # an origin is (robot id << 20) | the step its grid froze
+
+
+def origin_of(robot_id: int, step: int) -> int:
+    """The origin of a grid robot `robot_id` froze at `step`: ordered by id first (the lowest
+    id's grid wins, as when origins were ids), then by step (of two grids one robot froze, the
+    earlier: the one its team took). Fits the messages' uint32 for ids below 4,096; steps
+    from 2**20 on share one origin."""
+    return robot_id << ORIGIN_STEP_BITS | min(step, (1 << ORIGIN_STEP_BITS) - 1)
 
 
 @dataclass(frozen=True)
@@ -117,7 +129,7 @@ class Robot:
     params: RobotParams
     seed: int
     stage: int = CONSENSUS
-    origin: int = 0  # stage 2: id of the robot that froze our grid
+    origin: int = 0  # stage 2: origin_of(the robot that froze our grid, the step it did)
     grid: Grid | None = None
     stopped: bool = False
     robot_map: RobotMap = field(default_factory=RobotMap)
@@ -223,7 +235,7 @@ class Robot:
         if self.agreement.update(self.grid, new, heard, moved) or (
             self.alone >= self.params.isolation_steps
         ):
-            self.stage, self.origin = SEARCH, self.robot_id
+            self.stage, self.origin = SEARCH, origin_of(self.robot_id, obs.step)
         return target, new
 
     def _search_step(self, obs: Observation, pos: Point, decoded: list[Decoded]) -> Point:

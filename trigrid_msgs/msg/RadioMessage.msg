@@ -4,7 +4,7 @@ uint32 receiver
 uint32 seq            # sender's step when it was sent
 int64 ack             # seq of the last message the sender received from the receiver, -1 none
 uint8 stage           # sender's stage: 1 consensus, 2 search
-uint32 grid_origin    # stage 2: id of the robot that fixed the sender's grid; 0 in stage 1
+uint32 grid_origin    # stage 2: (id << 20) | step of the robot that fixed the sender's grid; 0 in stage 1
 float64 theta         # sender's theta in the sender->receiver frame
 geometry_msgs/Point q # sender's q in the sender->receiver frame; the labels below are this grid's
 MapFragment map       # what the receiver may lack, not the whole map

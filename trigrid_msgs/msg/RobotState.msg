@@ -6,7 +6,7 @@ uint8 SEARCH=2
 uint32 step
 uint32 robot_id
 uint8 stage
-uint32 grid_origin            # stage 2: id of the robot that fixed this grid; 0 in stage 1
+uint32 grid_origin            # stage 2: (id << 20) | step of the robot that fixed this grid; 0 in stage 1
 bool stopped                  # stop rule (5): the robot knows of no unvisited vertex
 Grid grid                     # own frame: the grid whose vertices the world reports next step
 geometry_msgs/Point position  # own frame: where the robot goes (its current position to stay)

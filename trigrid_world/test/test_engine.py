@@ -186,3 +186,34 @@ def test_the_collector_is_restored_as_it_was():
         assert not gc.isenabled()   # a caller that paused it keeps it paused
     finally:
         gc.enable()
+
+
+@pytest.mark.parametrize("seed,lost,back", [(188, 38, 127), (618, 55, 116)])
+def test_a_robot_restarted_with_no_state_ends_on_the_teams_grid(seed, lost, back):
+    """Robot 1, whose grid the team took, is lost and restarted with no state (as a ROS robot
+    process is). Alone at first, it freezes a grid of its own under its own id; the step in
+    the origin tells that grid from the team's, and the earlier wins, so it takes the team's
+    grid when they meet, and the search completes. With the id alone as the origin, the
+    team read the new grid's map fragments with the old grid's labels and stopped with
+    vertices of T^ unvisited (3 and 7 of them)."""
+    from trigrid_agent.robot import Robot, origin_of
+
+    p = RunParams(map="paper_like", robots=3, seed=seed, policy="paper")
+    world, robots = engine.build(p)
+    origins = []
+    while not world.done:
+        engine.step(world, robots)
+        if world.k == lost:
+            team = robots[2].origin
+            world.mark_lost(1)
+        if world.k == back:
+            robots[1] = Robot(1, p.robot_params(world.wmap), p.seed)
+            world.rejoin(1)
+        if world.k > back and robots[1].origin not in origins[-1:]:
+            origins.append(robots[1].origin)
+    s = world.summary()
+    assert s["complete"], s["end_reason"]
+    assert team == robots[2].origin and team >> 20 == 1     # robot 1 froze the team's grid
+    own = origins[1]
+    assert origins == [0, own, team] and own > team and own >> 20 == 1
+    assert own == origin_of(1, own & 0xFFFFF) and (own & 0xFFFFF) > back
