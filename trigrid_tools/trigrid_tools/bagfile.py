@@ -10,7 +10,7 @@ from __future__ import annotations
 import functools
 import json
 import struct
-from collections.abc import Collection
+from collections.abc import Collection, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -142,7 +142,7 @@ class BagRun:
         2 visits the vertex of T^ it stands on (within COVER_TOL sides) at each step, and
         after T^ was first covered every step scores each vertex's steps since its last
         visit. None if stage 1 never ended or T^ was never covered."""
-        from trigrid_world.world import standing_on, vertex_set
+        from trigrid_world.world import vertex_set
 
         team, kc = self.consensus_team(wmap), self.complete_step
         if team is None or kc is None:
@@ -152,12 +152,9 @@ class BagRun:
         index = {lb: j for j, lb in enumerate(labels)}
         last = np.zeros(len(labels))
         out = Idleness(ref, labels, [], [], [], np.zeros(len(labels)))
-        for s in self.steps:
-            for p, stage, lost in zip(s.positions, s.stages, s.lost, strict=True):
-                if stage == SEARCH and not lost:
-                    lb = standing_on(ref, (float(p[0]), float(p[1])))
-                    if lb in index:
-                        last[index[lb]] = s.step
+        for s, seen in self._visits(ref, index):
+            for lb in seen:
+                last[index[lb]] = s.step
             if s.step > kc:
                 idle = s.step - last
                 out.steps.append(s.step)
@@ -174,20 +171,23 @@ class BagRun:
         return self._team.agreed_again
 
     def visited_by(self, ref: Grid, vertices: Collection[Label], step: int) -> set[Label]:
-        """The vertices of `vertices` (labels of `ref`) a live stage-2 robot stood on (within
-        COVER_TOL sides) at some step up to `step`: the world's visits, replayed."""
-        from trigrid_world.world import standing_on
-
+        """The vertices of `vertices` a live stage-2 robot stood on up to `step`."""
         seen: set[Label] = set()
-        for s in self.steps:
+        for s, labels in self._visits(ref, vertices):
             if s.step > step:
                 break
-            for p, stage, lost in zip(s.positions, s.stages, s.lost, strict=True):
-                if stage == SEARCH and not lost:
-                    lb = standing_on(ref, (float(p[0]), float(p[1])))
-                    if lb in vertices:
-                        seen.add(lb)
+            seen.update(labels)
         return seen
+
+    def _visits(self, ref: Grid, vertices: Collection[Label]) -> Iterator[tuple[Step, list[Label]]]:
+        """Each step with the vertices of `vertices` (labels of `ref`) its live stage-2 robots
+        stand on (within COVER_TOL sides): the world's visits, replayed."""
+        from trigrid_world.world import standing_on
+
+        for s in self.steps:
+            yield s, [lb for p, stage, lost in zip(s.positions, s.stages, s.lost, strict=True)
+                      if stage == SEARCH and not lost
+                      and (lb := standing_on(ref, (float(p[0]), float(p[1])))) in vertices]
 
     def initial_positions(self) -> np.ndarray:
         return self.steps[0].positions

@@ -876,11 +876,11 @@ class World:
         self._starts = [self.positions[i] for i in sorted(self.live)]
         ref = self._world_grid(min(self.live))
         assert ref is not None
-        dist = self._set_vertices(ref)
+        self._set_vertices(ref)
         if self.config.targets and not self.wmap.targets:
             # hidden on vertices of T^, drawn from the seed; T^ bounds how many fit
             rng = np.random.default_rng([self.config.seed, 0, 2])
-            pool = sorted(dist)
+            pool = sorted(self.vertices)
             picks = rng.choice(len(pool), size=min(self.config.targets, len(pool)),
                                replace=False)
             self.targets = [ref.vertex(pool[int(j)]) for j in sorted(picks)]
@@ -890,9 +890,9 @@ class World:
                     f"T^ holds {len(pool)} vertices: {len(pool)} targets hidden, "
                     f"not {self.config.targets}")
 
-    def _set_vertices(self, ref: Grid) -> dict[Label, int]:
-        """T^ (with each vertex's grid distance from the robots), its lower bound and the
-        robots' vertices in it, on grid `ref` from where the robots stood (_starts)."""
+    def _set_vertices(self, ref: Grid) -> None:
+        """T^ (with each vertex's grid distance from the robots, `_dist`), its lower bound and
+        the robots' vertices in it, on grid `ref` from where the robots stood (_starts)."""
         self.reference, self._standing = ref, {}
         self._sensed_shared, self._turns = {}, {}  # both keyed on the common grid's labels
         dist = self._dist = vertex_distances(self.wmap, ref, self._starts)
@@ -901,7 +901,6 @@ class World:
                               if v in dist]
         self.farthest = max(dist.values(), default=0)
         self.lower_bound = lower_bound(len(dist), len(self._starts), self.farthest)
-        return dist
 
     def _follow_team(self) -> None:
         """The team may stand on another grid than T^'s: a robot lost before the team had
