@@ -120,6 +120,24 @@ def test_label_fast_path_and_snap_agree_with_the_nearest_vertex(theta, qx, qy, s
         assert snapped is None
 
 
+def test_vertices_and_snap_for_arrays_are_vertex_and_snap_point_of_each():
+    """The array forms (the world works out T^ with them) give the very floats and labels
+    of the one-point forms, far from q too."""
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        g = Grid(float(rng.uniform(0, math.pi)), float(rng.uniform(-50, 50)),
+                 float(rng.uniform(-50, 50)), float(rng.uniform(0.2, 5)))
+        labels = rng.integers(-3000, 3000, size=(200, 2))
+        xy = g.vertices(labels)
+        assert [tuple(p) for p in xy.tolist()] == [g.vertex(tuple(lb)) for lb in labels.tolist()]
+        points = xy + rng.normal(0, 0.02 * g.side, size=xy.shape)
+        got, near = g.snap_array(points, 0.02)
+        want = [g.snap_point(x, y, 0.02) for x, y in points.tolist()]
+        assert [tuple(lb) if ok else None for lb, ok in zip(got.tolist(), near, strict=True)
+                ] == want
+        assert 0 < near.sum() < len(near)
+
+
 def test_snap_refuses_a_tolerance_it_cannot_honour():
     with pytest.raises(ValueError, match="below 0.4"):
         Grid(0.0, 0.0, 0.0, 1.0).snap([0.0], [0.0], 0.5)

@@ -82,6 +82,13 @@ class Grid:
         a, b = label
         return (self.qx + a * ax + b * bx, self.qy + a * ay + b * by)
 
+    def vertices(self, labels: np.ndarray) -> np.ndarray:
+        """vertex() of every row (a, b) of an integer array, as an (n, 2) array: the same
+        arithmetic in the same order, so the same floats (what the world checks in W)."""
+        ax, ay, bx, by = self._basis
+        a, b = labels[:, 0], labels[:, 1]
+        return np.stack((self.qx + a * ax + b * bx, self.qy + a * ay + b * by), axis=1)
+
     def coords(self, p: Point) -> tuple[float, float]:
         """Fractional label coordinates of a point."""
         ax, ay, bx, by = self._basis
@@ -139,6 +146,19 @@ class Grid:
         a, b = round((dx * by - dy * bx) / det), round((ax * dy - ay * dx) / det)
         vx, vy = qx + a * ax + b * bx, qy + a * ay + b * by
         return (a, b) if math.hypot(vx - x, vy - y) <= lim else None
+
+    def snap_array(self, points: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+        """snap() of every row (x, y) of an (n, 2) array, as numpy does it for many at once:
+        the labels (n, 2) and whether each point is within `tol` sides of its vertex."""
+        lim = self._snap_limit(tol)
+        ax, ay, bx, by = self._basis
+        det = ax * by - ay * bx
+        dx, dy = points[:, 0] - self.qx, points[:, 1] - self.qy
+        a = np.rint((dx * by - dy * bx) / det).astype(np.int64)
+        b = np.rint((ax * dy - ay * dx) / det).astype(np.int64)
+        labels = np.stack((a, b), axis=1)
+        near = self.vertices(labels) - points
+        return labels, np.hypot(near[:, 0], near[:, 1]) <= lim
 
     def nearest(self, p: Point) -> Point:
         return self.vertex(self.label(p))

@@ -224,9 +224,10 @@ def _distances_edge_by_edge(wmap, ref, robots):
 
 
 def test_t_hat_by_levels_equals_t_hat_edge_by_edge():
-    """vertex_distances checks a level's vertices and edges in one shapely call each; the
-    set and every distance are those of a search that checks one edge at a time, across
-    walls thinner than a side, a gap under one, off-grid robots and robots off W."""
+    """vertex_distances checks a level's vertices and edges in one shapely call each, on
+    numpy's coordinates; the set, every distance and the order are those of a search that
+    checks one edge at a time, across walls thinner than a side, a gap under one, off-grid
+    robots and robots off W."""
     from trigrid_world.world import vertex_distances
 
     wmap = parse(WALLS)
@@ -240,7 +241,8 @@ def test_t_hat_by_levels_equals_t_hat_edge_by_edge():
         beyond = ref.vertex(ref.label((9.5, 4.0)))        # past the thin wall
         robots += [(2.3, 2.7), inside, beyond]             # and one off the grid
         want = _distances_edge_by_edge(wmap, ref, robots)
-        assert vertex_distances(wmap, ref, robots) == want
+        got = vertex_distances(wmap, ref, robots)
+        assert got == want and list(got) == list(want)  # in the order a queue reaches them
         sizes.append(len(want))
     assert max(sizes) > 60 and min(sizes) < max(sizes)   # the wall cut some teams off
     assert vertex_distances(wmap, ref, [inside]) == {}
@@ -290,6 +292,32 @@ def test_spreads_are_the_largest_of_all_pairs():
     assert heading_spread([0.1] * 30) == 0.0
     # the 60-degree symmetry: headings a sixth of a turn apart are one grid
     assert heading_spread([0.1 + k * math.pi / 3 for k in range(30)]) < 1e-12
+
+
+def test_t_hat_as_labels_of_another_grid_is_each_vertex_standing_on_it():
+    """moved_vertices maps all of T^ at once with numpy; each vertex comes out as
+    standing_on() gives it one point at a time: on grids a rounding apart, turned by 60
+    degrees, turned so far that the far vertices are no vertex of the new grid (None), and
+    on another lattice."""
+    from trigrid_world.world import moved_vertices, standing_on, vertex_distances
+
+    wmap = parse(WALLS)
+    rng = np.random.default_rng(3)
+    kinds = set()
+    for _ in range(10):
+        ref = Grid(float(rng.uniform(0, math.pi)), float(rng.uniform(-2, 2)),
+                   float(rng.uniform(-2, 2)), 1.0)
+        robots = [ref.vertex(ref.label(p)) for p in random_starts(wmap, 3, rng)]
+        vertices = list(vertex_distances(wmap, ref, robots))
+        v = ref.vertex((int(rng.integers(-4, 4)), int(rng.integers(-4, 4))))
+        for new in (Grid(ref.theta + 1e-7, ref.qx + 1e-6, ref.qy, 1.0),
+                    Grid(ref.theta + math.pi / 3 * int(rng.integers(1, 6)), *v, 1.0),
+                    Grid(ref.theta + 2e-3, ref.qx, ref.qy, 1.0),
+                    Grid(float(rng.uniform(0, math.pi)), 0.3, 0.1, 1.0)):
+            want = {standing_on(new, ref.vertex(lb)) for lb in vertices}
+            assert moved_vertices(ref, vertices, new) == want
+            kinds.add((None in want, len(want) > 1))
+    assert kinds >= {(False, True), (True, True)}  # some mapped whole, some only in part
 
 
 def test_t_hat_follows_the_team_to_another_grid_and_scores_its_visits_again():

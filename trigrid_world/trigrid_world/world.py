@@ -22,7 +22,13 @@ from shapely.geometry import LineString, Point
 
 from trigrid_agent import wire_size
 from trigrid_agent.frames import Frame
-from trigrid_agent.grid import Grid, Label, heading_difference, neighbours, same_lattice
+from trigrid_agent.grid import (
+    NEIGHBOUR_OFFSETS,
+    Grid,
+    Label,
+    heading_difference,
+    same_lattice,
+)
 from trigrid_agent.grid import Point as XY
 from trigrid_agent.messages import (
     SEARCH,
@@ -169,38 +175,66 @@ def vertex_set(wmap: WorldMap, ref: Grid, robots: list[XY]) -> set[Label]:
     return set(vertex_distances(wmap, ref, robots))
 
 
+_OFFSETS = np.array(NEIGHBOUR_OFFSETS, dtype=np.int64)  # (6, 2), in neighbours() order
+
+
 def vertex_distances(wmap: WorldMap, ref: Grid, robots: list[XY]) -> dict[Label, int]:
     """T^ with each vertex's grid distance (steps along free edges) to the nearest robot.
 
     A breadth-first search from all the robots' vertices at once, so the distances come free
-    with the set; one level at a time, so that shapely checks each level's vertices and edges
-    in two calls instead of two calls an edge (20,000 vertices: about 0.1 s, not 0.5).
+    with the set; one level at a time, so that shapely checks a level's edges in one call.
+    The distances so far are an array over the labels of W's bounding box, so a level is a
+    few numpy calls (20,000 vertices: about 0.06 s, against 0.14 with a dict and a Python
+    loop, and 0.5 with a shapely call per edge); the dict comes out in the order a queue
+    would reach the vertices.
     """
     free = wmap.free
     starts = [lb for lb in (standing_on(ref, p) for p in robots) if lb is not None]
-    seen: dict[Label, int] = {}
     level = _covered(free, ref, list(dict.fromkeys(starts)))
-    seen.update(dict.fromkeys(level, 0))
-    while level:
-        d = seen[level[0]] + 1
-        edges = [(u, w) for u in level for w in neighbours(u) if w not in seen]
-        ok = set(_covered(free, ref, list(dict.fromkeys(w for _, w in edges))))
-        edges = [(u, w) for u, w in edges if w in ok]
-        ends = np.array([(ref.vertex(u), ref.vertex(w)) for u, w in edges]).reshape(-1, 2, 2)
-        level = []
-        for (_, w), free_edge in zip(edges, shapely.covers(free, shapely.linestrings(ends)),
-                                     strict=True):
-            if free_edge and w not in seen:
-                seen[w] = d
-                level.append(w)
-    return seen
+    if not level:
+        return {}
+    x0, y0, x1, y1 = free.bounds
+    corners = [ref.coords(c) for c in ((x0, y0), (x0, y1), (x1, y0), (x1, y1))]
+    lo = np.array([min(math.floor(c[k]) for c in corners) - 1 for k in (0, 1)], np.int64)
+    hi = np.array([max(math.ceil(c[k]) for c in corners) + 1 for k in (0, 1)], np.int64)
+    lo, hi = np.minimum(lo, np.min(level, axis=0)), np.maximum(hi, np.max(level, axis=0))
+    width = int(hi[1] - lo[1] + 1)
+    dist = np.full(int(hi[0] - lo[0] + 1) * width, -1, np.int32)
+    here = np.array(level, np.int64)
+    at = (here[:, 0] - lo[0]) * width + (here[:, 1] - lo[1])
+    dist[at] = 0
+    reached = [at]
+    d = 0
+    while len(here):
+        d += 1
+        # every (vertex of the level, neighbour) pair, in the order of neighbours()
+        ends = (here[:, None, :] + _OFFSETS).reshape(-1, 2)
+        src = np.repeat(np.arange(len(here)), len(_OFFSETS))
+        inbox = np.all((ends >= lo) & (ends <= hi), axis=1)
+        ends, src = ends[inbox], src[inbox]
+        idx = (ends[:, 0] - lo[0]) * width + (ends[:, 1] - lo[1])
+        fresh = dist[idx] < 0
+        ends, src, idx = ends[fresh], src[fresh], idx[fresh]
+        # an edge in W has both ends in W: one check of each edge is all it takes
+        segments = np.stack((ref.vertices(here[src]), ref.vertices(ends)), axis=1)
+        open_ = shapely.covers(free, shapely.linestrings(segments))
+        ends, idx = ends[open_], idx[open_]
+        _, first = np.unique(idx, return_index=True)
+        first.sort()                       # the order a queue meets them in
+        here, at = ends[first], idx[first]
+        dist[at] = d
+        reached.append(at)
+    order = np.concatenate(reached)
+    a, b = np.divmod(order, width)
+    return dict(zip(zip((a + lo[0]).tolist(), (b + lo[1]).tolist(), strict=True),
+                    dist[order].tolist(), strict=True))
 
 
 def _covered(free: shapely.Geometry, ref: Grid, labels: list[Label]) -> list[Label]:
     """The labels whose vertices lie in W, in order."""
     if not labels:
         return []
-    pts = shapely.points(np.array([ref.vertex(lb) for lb in labels]))
+    pts = shapely.points(ref.vertices(np.array(labels, dtype=np.int64)))
     return [lb for lb, ok in zip(labels, shapely.covers(free, pts), strict=True) if ok]
 
 
@@ -217,8 +251,12 @@ def team_grid(grids: Sequence[Grid | None], stages: Sequence[int],
 
 
 def moved_vertices(old: Grid, vertices: Iterable[Label], new: Grid) -> set[Label | None]:
-    """T^'s vertices as labels of `new` (None for one that is no vertex of it)."""
-    return {standing_on(new, old.vertex(lb)) for lb in vertices}
+    """T^'s vertices as labels of `new` (None for one that is no vertex of it), each as
+    standing_on() gives it, for all of them at once."""
+    labels, on = new.snap_array(old.vertices(np.array(list(vertices), np.int64).reshape(-1, 2)),
+                                COVER_TOL)
+    out: set[Label | None] = set(map(tuple, labels[on].tolist()))
+    return out | {None} if not on.all() else out
 
 
 def regrid(reference: Grid, team: Grid) -> str | None:
