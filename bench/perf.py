@@ -1,12 +1,13 @@
 """Cost per step of the direct engine and of the ROS path, on one machine, in one run.
 
-    . scripts/env.sh && python bench/perf.py [--out runs/perf] [--repeats 3]
+    . scripts/env.sh && python bench/perf.py [--out runs/perf] [--repeats 3] [--map office]
         [--robots 1,3,6,12,24,50] [--sizes 650,2000,6000,20000] [--steps 1000]
         [--ros 1,3,6,12] [--ros-steps 150] [--policy paper]
 
 Every figure is measured here, now, `--repeats` times (seeds 0..R-1): the median and the
-spread (min-max) are printed and written. The maps are the embedded `office` scaled to hold
-about the asked number of vertices, so the team size and the map size vary alone.
+spread (min-max) are printed and written. The maps are `--map` (any map `trigrid run` takes;
+the embedded `office` by default) scaled to hold about the asked number of vertices, with the
+map's grid side, rs and rc, so the team size and the map size vary alone.
 
     direct engine   ms per step and robot-steps per second (CPU time of this process)
                     against the team size on the 2,000-vertex map, and against the map
@@ -25,6 +26,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import statistics
 import subprocess
 import sys
@@ -34,31 +36,42 @@ from pathlib import Path
 
 import yaml
 from mcap.reader import make_reader
+from shapely import affinity
 
 from trigrid_world import engine
 from trigrid_world.launcher import processes_of
-from trigrid_world.mapfile import load
+from trigrid_world.mapfile import MapError, load
 from trigrid_world.params import RunParams
 
 ROOT = Path(__file__).resolve().parents[1]
-OFFICE_VERTICES = 630  # the embedded office holds about this many at scale 1
 FIELDS = ["part", "robots", "size", "vertices", "seed", "steps", "ms_per_step", "robot_steps_per_s",
           "radio_bytes_per_robot_step", "startup_s", "rss_mib", "mcap_bytes_per_step"]
 
 
-def scaled_office(scale: float, directory: Path, name: str | None = None) -> Path:
-    """The embedded office map with every coordinate times `scale`, as a file."""
-    doc = yaml.safe_load(load("office").text)
-    doc["name"] = name or f"office_x{scale:g}"
-    doc["boundary"] = [[x * scale, y * scale] for x, y in doc["boundary"]]
-    doc["obstacles"] = [[[x * scale, y * scale] for x, y in o] for o in doc["obstacles"]]
+def scaled_map(source: str, scale: float, directory: Path, name: str | None = None) -> Path:
+    """`source` (a map `trigrid run` takes: a trigrid or nav2 map_server file, or an embedded
+    map) with W times `scale` about the origin, as a trigrid map file: its outline and holes
+    scaled, the grid side, rs and rc as the map has them, so the map's size alone changes.
+    Fixed starts and targets are left out: perf times a plain search from random starts."""
+    wmap = load(source)
+    free = affinity.scale(wmap.free, scale, scale, origin=(0.0, 0.0))
+    doc = {"name": name or f"{wmap.name}_x{scale:g}",
+           "boundary": [list(c) for c in free.exterior.coords[:-1]],
+           "obstacles": [[list(c) for c in ring.coords[:-1]] for ring in free.interiors],
+           "grid": {"side": wmap.side},
+           "robots": {"sensing_range": wmap.sensing_range, "comm_range": wmap.comm_range}}
     path = directory / f"{doc['name']}.yaml"
     path.write_text(yaml.safe_dump(doc))
     return path
 
 
-def office_of_size(vertices: int, directory: Path) -> Path:
-    return scaled_office((vertices / OFFICE_VERTICES) ** 0.5, directory, f"office_{vertices}")
+def sized_map(source: str, vertices: int, directory: Path) -> Path:
+    """scaled_map() holding about `vertices` grid vertices: a vertex per sqrt(3)/2 side**2
+    of W's area, which is within 2 % of |T^| on the shipped maps."""
+    wmap = load(source)
+    at_scale_1 = wmap.free.area / (math.sqrt(3) / 2 * wmap.side ** 2)
+    return scaled_map(source, math.sqrt(vertices / at_scale_1), directory,
+                      f"{wmap.name}_{vertices}")
 
 
 def direct(path: Path, robots: int, seed: int, steps: int, policy: str) -> dict:
@@ -177,6 +190,9 @@ def ints(text: str) -> list[int]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="runs/perf")
+    ap.add_argument("--map", default="office",
+                    help="the map to scale to each size: a trigrid or nav2 map_server file, or an "
+                         "embedded map (default office)")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--robots", type=ints, default=ints("1,3,6,12,24,50"))
     ap.add_argument("--sizes", type=ints, default=ints("650,2000,6000,20000"))
@@ -188,6 +204,10 @@ def main() -> int:
     args = ap.parse_args()
     if args.repeats < 1 or args.steps < 1 or args.ros_steps < 2:
         ap.error("--repeats and --steps must be at least 1, --ros-steps at least 2")
+    try:
+        load(args.map)
+    except MapError as exc:
+        ap.error(str(exc))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rows: list[dict] = []
@@ -200,7 +220,7 @@ def main() -> int:
               file=sys.stderr, flush=True)
 
     with tempfile.TemporaryDirectory(prefix="trigrid-perf-maps-") as tmp:
-        maps = {v: office_of_size(v, Path(tmp)) for v in sorted(set(args.sizes) | {2000})}
+        maps = {v: sized_map(args.map, v, Path(tmp)) for v in sorted(set(args.sizes) | {2000})}
         for n in args.robots:
             for seed in range(args.repeats):
                 note("direct", n, seed, direct(maps[2000], n, seed, args.steps, args.policy))

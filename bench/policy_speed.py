@@ -1,10 +1,12 @@
 """Wall time of a 12-robot search per policy on a map of about 2,000 vertices.
 
     . scripts/env.sh && python bench/policy_speed.py [--robots 12] [--seeds 3] [--scale 1.8]
+        [--map office]
 
 A policy may cost more per step than `paper` but, taking far fewer steps, must not take longer
-in wall time (issue 7). The map is the embedded `office` scaled by --scale (1.8: about 2,030
-vertices of T^); the direct engine, one run at a time, so the figures compare on one machine.
+in wall time (issue 7). The map is --map (the embedded `office` by default) scaled by --scale
+(office at 1.8: about 2,030 vertices of T^); the direct engine, one run at a time, so the
+figures compare on one machine.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from trigrid_world import engine
 from trigrid_world.params import RunParams
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from perf import scaled_office
+from perf import scaled_map
 
 
 def main() -> None:
@@ -29,10 +31,11 @@ def main() -> None:
     ap.add_argument("--robots", type=int, default=12)
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--scale", type=float, default=1.8)
+    ap.add_argument("--map", default="office", help="the map to scale (default office)")
     ap.add_argument("--policies", default=",".join(POLICIES))
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        path = scaled_office(args.scale, Path(tmp))
+        path = scaled_map(args.map, args.scale, Path(tmp))
         print(f"{'policy':8s} {'seed':>4s} {'|T^|':>6s} {'steps':>6s} {'search':>6s} "
               f"{'lb_ratio':>8s} {'wall s':>7s} {'ms/step':>7s}")
         walls: dict[str, list[float]] = {}
