@@ -2,7 +2,7 @@
 
     . scripts/env.sh && python bench/perf.py [--out runs/perf] [--repeats 3] [--map office]
         [--robots 1,3,6,12,24,50] [--sizes 650,2000,6000,20000] [--steps 1000]
-        [--ros 1,3,6,12] [--ros-steps 150] [--policy paper]
+        [--ros 1,3,6,12] [--ros-steps 150] [--robots-per-process 1] [--policy paper]
 
 Every figure is measured here, now, `--repeats` times (seeds 0..R-1): the median and the
 spread (min-max) are printed and written. The maps are `--map` (any map `trigrid run` takes;
@@ -14,8 +14,10 @@ map's grid side, rs and rc, so the team size and the map size vary alone.
                     size at 12 robots; radio bytes per robot per step as the map grows
     ROS path        `trigrid run` with one process per robot and with --in-process:
                     wall ms per step (from the bag's world_state stamps), seconds from the
-                    command's start to the first step, peak RSS per robot process, MCAP
-                    bytes per step; --ros '' skips it
+                    command's start to the first step, peak RSS per agent process (and how
+                    many agent processes the run had), MCAP
+                    bytes per step; --ros '' skips it; --robots-per-process K hosts K
+                    robots in each agent process (above 119 robot processes, K > 1)
 
 Writes perf.csv (one row per measurement), perf.json (the medians), perf_robots.png and
 perf_map.png in --out, and prints the table.
@@ -45,7 +47,8 @@ from trigrid_world.params import RunParams
 
 ROOT = Path(__file__).resolve().parents[1]
 FIELDS = ["part", "robots", "size", "vertices", "seed", "steps", "ms_per_step", "robot_steps_per_s",
-          "radio_bytes_per_robot_step", "startup_s", "rss_mib", "mcap_bytes_per_step"]
+          "radio_bytes_per_robot_step", "startup_s", "rss_mib", "mcap_bytes_per_step",
+          "robots_per_process", "agent_processes"]
 
 
 def scaled_map(source: str, scale: float, directory: Path, name: str | None = None) -> Path:
@@ -102,12 +105,15 @@ def rss_kib(pid: int) -> int | None:
     return None
 
 
-def ros(path: Path, robots: int, seed: int, steps: int, policy: str, in_process: bool) -> dict:
+def ros(path: Path, robots: int, seed: int, steps: int, policy: str, in_process: bool,
+        per_process: int = 1) -> dict:
     with tempfile.TemporaryDirectory(prefix="trigrid-perf-") as tmp:
         out = Path(tmp) / "run"
         cmd = [str(ROOT / "scripts" / "trigrid"), "run", "--map", str(path), "--robots",
                str(robots), "--seed", str(seed), "--policy", policy, "--max-steps", str(steps),
-               "--out", str(out), "--quiet", "--no-plot"] + (["--in-process"] if in_process else [])
+               "--out", str(out), "--quiet", "--no-plot"]
+        k = min(per_process, robots)
+        cmd += ["--in-process"] if in_process else ["--robots-per-process", str(k)] * (k > 1)
         t0 = time.time_ns()
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         peak: dict[int, int] = {}
@@ -130,6 +136,7 @@ def ros(path: Path, robots: int, seed: int, steps: int, policy: str, in_process:
                 "robot_steps_per_s": robots * n / ((stamps[-1] - stamps[0]) / 1e9),
                 "startup_s": (stamps[0] - t0) / 1e9,
                 "rss_mib": (statistics.median(peak.values()) / 1024) if peak else None,
+                "agent_processes": len(peak) if not in_process else None,
                 "mcap_bytes_per_step": bag.stat().st_size / n}
 
 
@@ -144,14 +151,15 @@ def summarise(rows: list[dict], part: str, key: str, by: str) -> list[tuple[int,
     return out
 
 
-def plot(rows: list[dict], out: Path) -> None:
+def plot(rows: list[dict], out: Path, name: str = "office", per_process: int = 1) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    for part, label in (("direct", "direct engine"), ("ros_processes", "ROS, a process per robot"),
+    apart = "a process per robot" if per_process == 1 else f"{per_process} robots a process"
+    for part, label in (("direct", "direct engine"), ("ros_processes", f"ROS, {apart}"),
                         ("ros_in_process", "ROS, in one process")):
         pts = summarise(rows, part, "ms_per_step", "robots")
         if pts:
@@ -161,7 +169,7 @@ def plot(rows: list[dict], out: Path) -> None:
     ax.set_xlabel("robots")
     ax.set_ylabel("ms per step")
     ax.set_yscale("log")
-    ax.set_title("cost of a step vs team size (2,000-vertex office)")
+    ax.set_title(f"cost of a step vs team size (2,000-vertex {name})")
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()
@@ -174,7 +182,7 @@ def plot(rows: list[dict], out: Path) -> None:
         ax.plot(xs, [p[1] for p in pts], "o-", label="robot-steps per second")
         ax.fill_between(xs, [p[2] for p in pts], [p[3] for p in pts], alpha=0.2)
     ax.set_xscale("log")
-    ax.set_xlabel("map size (vertices the office is scaled to hold)")
+    ax.set_xlabel(f"map size (vertices the {name} is scaled to hold)")
     ax.set_ylabel("robot-steps per second (direct, 12 robots)")
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
@@ -200,10 +208,14 @@ def main() -> int:
     ap.add_argument("--ros", type=ints, default=ints("1,3,6,12"),
                     help="team sizes for the ROS path ('' to skip)")
     ap.add_argument("--ros-steps", type=int, default=150)
+    ap.add_argument("--robots-per-process", type=int, default=1, metavar="K",
+                    help="ROS rows: host K robots in each agent process, as trigrid run does "
+                         "(1; a host reaches 119 robot processes at most)")
     ap.add_argument("--policy", default="paper")
     args = ap.parse_args()
-    if args.repeats < 1 or args.steps < 1 or args.ros_steps < 2:
-        ap.error("--repeats and --steps must be at least 1, --ros-steps at least 2")
+    if args.repeats < 1 or args.steps < 1 or args.ros_steps < 2 or args.robots_per_process < 1:
+        ap.error("--repeats, --steps and --robots-per-process must be at least 1, --ros-steps "
+                 "at least 2")
     try:
         load(args.map)
     except MapError as exc:
@@ -231,8 +243,10 @@ def main() -> int:
         for n in args.ros:
             for seed in range(args.repeats):
                 for part, inproc in (("ros_processes", False), ("ros_in_process", True)):
-                    r = ros(maps[2000], n, seed, args.ros_steps, args.policy, inproc)
-                    note(part, n, seed, r | {"vertices": None})
+                    r = ros(maps[2000], n, seed, args.ros_steps, args.policy, inproc,
+                            args.robots_per_process)
+                    k = None if inproc else min(args.robots_per_process, n)
+                    note(part, n, seed, r | {"vertices": None, "robots_per_process": k})
     with (out / "perf.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=FIELDS)
         w.writeheader()
@@ -265,7 +279,7 @@ def main() -> int:
                   f"{f(m['rss_mib'], '7.1f')} {f(m['mcap_bytes_per_step'], '11.0f')}")
     (out / "perf.json").write_text(json.dumps({"args": vars(args), "medians": medians},
                                               indent=1))
-    plot(rows, out)
+    plot(rows, out, load(args.map).name, args.robots_per_process)
     print(f"wrote {out}/perf.csv, perf.json, perf_robots.png, perf_map.png")
     return 0
 

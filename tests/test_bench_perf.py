@@ -80,3 +80,19 @@ def test_perf_writes_the_table_csv_json_and_pictures(perf, tmp_path):
     assert (out / "perf_robots.png").stat().st_size > 5000
     assert (out / "perf_map.png").stat().st_size > 5000
     assert "direct" in r.stdout and "robot-steps/s" in r.stdout
+
+
+def test_perf_ros_rows_host_k_robots_a_process(tmp_path):
+    """--robots-per-process K reaches trigrid run: 3 robots, 2 a process, are 2 agent
+    processes (a team above 119 robot processes needs it)."""
+    out = tmp_path / "perf"
+    r = subprocess.run([sys.executable, str(ROOT / "bench" / "perf.py"), "--out", str(out),
+                        "--robots", "1", "--sizes", "650", "--steps", "5", "--repeats", "1",
+                        "--ros", "3", "--ros-steps", "8", "--robots-per-process", "2",
+                        "--map", "corridors"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    rows = {x["part"]: x for x in csv.DictReader((out / "perf.csv").open())}
+    assert (rows["ros_processes"]["robots_per_process"],
+            rows["ros_processes"]["agent_processes"]) == ("2", "2")
+    assert rows["ros_in_process"]["agent_processes"] == ""
+    assert int(rows["ros_processes"]["steps"]) == 7 and float(rows["ros_processes"]["rss_mib"]) > 20
