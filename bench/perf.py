@@ -15,9 +15,9 @@ map's grid side, rs and rc, so the team size and the map size vary alone.
     ROS path        `trigrid run` with one process per robot and with --in-process:
                     wall ms per step (from the bag's world_state stamps), seconds from the
                     command's start to the first step, peak RSS per agent process (and how
-                    many agent processes the run had), MCAP
-                    bytes per step; --ros '' skips it; --robots-per-process K hosts K
-                    robots in each agent process (above 119 robot processes, K > 1)
+                    many agent processes the run had), MCAP bytes per step; --ros '' skips
+                    it; --robots-per-process K hosts K robots in each agent process (above
+                    119 robot processes, K > 1)
 
 Writes perf.csv (one row per measurement), perf.json (the medians), perf_robots.png and
 perf_map.png in --out, and prints the table.
@@ -70,7 +70,7 @@ def scaled_map(source: str, scale: float, directory: Path, name: str | None = No
 
 def sized_map(source: str, vertices: int, directory: Path) -> Path:
     """scaled_map() holding about `vertices` grid vertices: a vertex per sqrt(3)/2 side**2
-    of W's area, which is within 2 % of |T^| on the shipped maps."""
+    of W's area, within 2.2 % of |T^| on the shipped maps at 650 to 20,000 vertices."""
     wmap = load(source)
     at_scale_1 = wmap.free.area / (math.sqrt(3) / 2 * wmap.side ** 2)
     return scaled_map(source, math.sqrt(vertices / at_scale_1), directory,

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from trigrid_agent.policy import SEARCH_POLICIES as POLICIES
 from trigrid_world import engine
+from trigrid_world.mapfile import MapError
 from trigrid_world.params import RunParams
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -35,7 +36,10 @@ def main() -> None:
     ap.add_argument("--policies", default=",".join(POLICIES))
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        path = scaled_map(args.map, args.scale, Path(tmp))
+        try:
+            path = scaled_map(args.map, args.scale, Path(tmp))
+        except MapError as exc:
+            ap.error(str(exc))
         print(f"{'policy':8s} {'seed':>4s} {'|T^|':>6s} {'steps':>6s} {'search':>6s} "
               f"{'lb_ratio':>8s} {'wall s':>7s} {'ms/step':>7s}")
         walls: dict[str, list[float]] = {}
