@@ -22,13 +22,7 @@ from shapely.geometry import LineString, Point
 
 from trigrid_agent import wire_size
 from trigrid_agent.frames import Frame
-from trigrid_agent.grid import (
-    NEIGHBOUR_OFFSETS,
-    Grid,
-    Label,
-    heading_difference,
-    same_lattice,
-)
+from trigrid_agent.grid import Grid, Label, heading_difference, neighbours, same_lattice
 from trigrid_agent.grid import Point as XY
 from trigrid_agent.messages import (
     SEARCH,
@@ -175,59 +169,33 @@ def vertex_set(wmap: WorldMap, ref: Grid, robots: list[XY]) -> set[Label]:
     return set(vertex_distances(wmap, ref, robots))
 
 
-_OFFSETS = np.array(NEIGHBOUR_OFFSETS, dtype=np.int64)  # (6, 2), in neighbours() order
-
-
 def vertex_distances(wmap: WorldMap, ref: Grid, robots: list[XY]) -> dict[Label, int]:
     """T^ with each vertex's grid distance (steps along free edges) to the nearest robot.
 
     A breadth-first search from all the robots' vertices at once, so the distances come free
-    with the set; one level at a time, so that shapely checks a level's edges in one call.
-    The distances so far are an array over the labels of W's bounding box, so a level is a
-    few numpy calls (20,000 vertices: about 0.06 s, against 0.14 with a dict and a Python
-    loop, and 0.5 with a shapely call per edge); the dict comes out in the order a queue
-    would reach the vertices.
+    with the set; one level at a time, so that shapely checks a level's edges in one call,
+    on coordinates numpy works out for the whole level. An edge in W has both ends in W, so
+    the edges are all it checks (20,000 vertices of the shipped maps: about 0.1 s, against
+    0.15 with a vertex check as well and coordinates one vertex at a time, and 0.5 with a
+    shapely call per edge). The dict comes out in the order a queue would reach them.
     """
     free = wmap.free
     starts = [lb for lb in (standing_on(ref, p) for p in robots) if lb is not None]
     level = _covered(free, ref, list(dict.fromkeys(starts)))
-    if not level:
-        return {}
-    x0, y0, x1, y1 = free.bounds
-    corners = [ref.coords(c) for c in ((x0, y0), (x0, y1), (x1, y0), (x1, y1))]
-    lo = np.array([min(math.floor(c[k]) for c in corners) - 1 for k in (0, 1)], np.int64)
-    hi = np.array([max(math.ceil(c[k]) for c in corners) + 1 for k in (0, 1)], np.int64)
-    lo, hi = np.minimum(lo, np.min(level, axis=0)), np.maximum(hi, np.max(level, axis=0))
-    width = int(hi[1] - lo[1] + 1)
-    dist = np.full(int(hi[0] - lo[0] + 1) * width, -1, np.int32)
-    here = np.array(level, np.int64)
-    at = (here[:, 0] - lo[0]) * width + (here[:, 1] - lo[1])
-    dist[at] = 0
-    reached = [at]
+    dist = dict.fromkeys(level, 0)
     d = 0
-    while len(here):
+    while level:
         d += 1
-        # every (vertex of the level, neighbour) pair, in the order of neighbours()
-        ends = (here[:, None, :] + _OFFSETS).reshape(-1, 2)
-        src = np.repeat(np.arange(len(here)), len(_OFFSETS))
-        inbox = np.all((ends >= lo) & (ends <= hi), axis=1)
-        ends, src = ends[inbox], src[inbox]
-        idx = (ends[:, 0] - lo[0]) * width + (ends[:, 1] - lo[1])
-        fresh = dist[idx] < 0
-        ends, src, idx = ends[fresh], src[fresh], idx[fresh]
+        edges = [(u, w) for u in level for w in neighbours(u) if w not in dist]
         # an edge in W has both ends in W: one check of each edge is all it takes
-        segments = np.stack((ref.vertices(here[src]), ref.vertices(ends)), axis=1)
-        open_ = shapely.covers(free, shapely.linestrings(segments))
-        ends, idx = ends[open_], idx[open_]
-        _, first = np.unique(idx, return_index=True)
-        first.sort()                       # the order a queue meets them in
-        here, at = ends[first], idx[first]
-        dist[at] = d
-        reached.append(at)
-    order = np.concatenate(reached)
-    a, b = np.divmod(order, width)
-    return dict(zip(zip((a + lo[0]).tolist(), (b + lo[1]).tolist(), strict=True),
-                    dist[order].tolist(), strict=True))
+        ends = ref.vertices(np.array(edges, np.int64).reshape(-1, 2)).reshape(-1, 2, 2)
+        level = []
+        for (_, w), free_edge in zip(edges, shapely.covers(free, shapely.linestrings(ends)),
+                                     strict=True):
+            if free_edge and w not in dist:
+                dist[w] = d
+                level.append(w)
+    return dist
 
 
 def _covered(free: shapely.Geometry, ref: Grid, labels: list[Label]) -> list[Label]:
