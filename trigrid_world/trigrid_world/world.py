@@ -15,6 +15,7 @@ import heapq
 import math
 from collections.abc import Collection, Iterable, Sequence
 from dataclasses import dataclass, field
+from itertools import chain
 
 import numpy as np
 import shapely
@@ -22,7 +23,13 @@ from shapely.geometry import LineString, Point
 
 from trigrid_agent import wire_size
 from trigrid_agent.frames import Frame
-from trigrid_agent.grid import Grid, Label, heading_difference, neighbours, same_lattice
+from trigrid_agent.grid import (
+    NEIGHBOUR_OFFSETS,
+    Grid,
+    Label,
+    heading_difference,
+    same_lattice,
+)
 from trigrid_agent.grid import Point as XY
 from trigrid_agent.messages import (
     SEARCH,
@@ -175,9 +182,10 @@ def vertex_distances(wmap: WorldMap, ref: Grid, robots: list[XY]) -> dict[Label,
     A breadth-first search from all the robots' vertices at once, so the distances come free
     with the set; one level at a time, so that shapely checks a level's edges in one call,
     on coordinates numpy works out for the whole level. An edge in W has both ends in W, so
-    the edges are all it checks (20,000 vertices of the shipped maps: about 0.1 s, against
+    the edges are all it checks (20,000 vertices of the shipped maps: about 0.065 s, against
     0.15 with a vertex check as well and coordinates one vertex at a time, and 0.5 with a
-    shapely call per edge). The dict comes out in the order a queue would reach them.
+    shapely call per edge; a strip one vertex wide, a level per vertex, costs what it did).
+    The dict comes out in the order a queue would reach the vertices.
     """
     free = wmap.free
     starts = [lb for lb in (standing_on(ref, p) for p in robots) if lb is not None]
@@ -186,9 +194,12 @@ def vertex_distances(wmap: WorldMap, ref: Grid, robots: list[XY]) -> dict[Label,
     d = 0
     while level:
         d += 1
-        edges = [(u, w) for u in level for w in neighbours(u) if w not in dist]
+        edges = [(u, w) for u in level for da, db in NEIGHBOUR_OFFSETS
+                 if (w := (u[0] + da, u[1] + db)) not in dist]
         # an edge in W has both ends in W: one check of each edge is all it takes
-        ends = ref.vertices(np.array(edges, np.int64).reshape(-1, 2)).reshape(-1, 2, 2)
+        labels = np.fromiter(chain.from_iterable(chain.from_iterable(edges)), np.int64,
+                             4 * len(edges))
+        ends = ref.vertices(labels.reshape(-1, 2)).reshape(-1, 2, 2)
         level = []
         for (_, w), free_edge in zip(edges, shapely.covers(free, shapely.linestrings(ends)),
                                      strict=True):
