@@ -184,7 +184,7 @@ def vertex_distances(wmap: WorldMap, ref: Grid, robots: list[XY]) -> dict[Label,
     on coordinates numpy works out for the whole level. An edge in W has both ends in W, so
     the edges are all it checks (20,000 vertices of the shipped maps: about 0.065 s, against
     0.15 with a vertex check as well and coordinates one vertex at a time, and 0.5 with a
-    shapely call per edge; a strip one vertex wide, a level per vertex, costs what it did).
+    shapely call per edge; on a strip a side wide, with a level a step along it, what it was).
     The dict comes out in the order a queue would reach the vertices.
     """
     free = wmap.free
