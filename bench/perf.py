@@ -42,7 +42,7 @@ from shapely import affinity
 
 from trigrid_world import engine
 from trigrid_world.launcher import processes_of
-from trigrid_world.mapfile import MapError, load
+from trigrid_world.mapfile import MapError, WorldMap, load
 from trigrid_world.params import RunParams
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -51,12 +51,12 @@ FIELDS = ["part", "robots", "size", "vertices", "seed", "steps", "ms_per_step", 
           "robots_per_process", "agent_processes"]
 
 
-def scaled_map(source: str, scale: float, directory: Path, name: str | None = None) -> Path:
-    """`source` (a map `trigrid run` takes: a trigrid or nav2 map_server file, or an embedded
-    map) with W times `scale` about the origin, as a trigrid map file: its outline and holes
-    scaled, the grid side, rs and rc as the map has them, so the map's size alone changes.
-    Fixed starts and targets are left out: perf times a plain search from random starts."""
-    wmap = load(source)
+def scaled_map(wmap: WorldMap, scale: float, directory: Path, name: str | None = None) -> Path:
+    """A loaded map (any `trigrid run` takes: a trigrid or nav2 map_server file, or an
+    embedded map) with W times `scale` about the origin, as a trigrid map file: its outline
+    and holes scaled, the grid side, rs and rc as the map has them, so the map's size alone
+    changes. Fixed starts and targets are left out: perf times a plain search from random
+    starts."""
     free = affinity.scale(wmap.free, scale, scale, origin=(0.0, 0.0))
     doc = {"name": name or f"{wmap.name}_x{scale:g}",
            "boundary": [list(c) for c in free.exterior.coords[:-1]],
@@ -68,12 +68,11 @@ def scaled_map(source: str, scale: float, directory: Path, name: str | None = No
     return path
 
 
-def sized_map(source: str, vertices: int, directory: Path) -> Path:
+def sized_map(wmap: WorldMap, vertices: int, directory: Path) -> Path:
     """scaled_map() holding about `vertices` grid vertices: a vertex per sqrt(3)/2 side**2
     of W's area, within 2.2 % of |T^| on the shipped maps at 650 to 20,000 vertices."""
-    wmap = load(source)
     at_scale_1 = wmap.free.area / (math.sqrt(3) / 2 * wmap.side ** 2)
-    return scaled_map(source, math.sqrt(vertices / at_scale_1), directory,
+    return scaled_map(wmap, math.sqrt(vertices / at_scale_1), directory,
                       f"{wmap.name}_{vertices}")
 
 
@@ -217,7 +216,7 @@ def main() -> int:
         ap.error("--repeats, --steps and --robots-per-process must be at least 1, --ros-steps "
                  "at least 2")
     try:
-        load(args.map)
+        wmap = load(args.map)
     except MapError as exc:
         ap.error(str(exc))
     out = Path(args.out)
@@ -232,7 +231,7 @@ def main() -> int:
               file=sys.stderr, flush=True)
 
     with tempfile.TemporaryDirectory(prefix="trigrid-perf-maps-") as tmp:
-        maps = {v: sized_map(args.map, v, Path(tmp)) for v in sorted(set(args.sizes) | {2000})}
+        maps = {v: sized_map(wmap, v, Path(tmp)) for v in sorted(set(args.sizes) | {2000})}
         for n in args.robots:
             for seed in range(args.repeats):
                 note("direct", n, seed, direct(maps[2000], n, seed, args.steps, args.policy))
@@ -279,7 +278,7 @@ def main() -> int:
                   f"{f(m['rss_mib'], '7.1f')} {f(m['mcap_bytes_per_step'], '11.0f')}")
     (out / "perf.json").write_text(json.dumps({"args": vars(args), "medians": medians},
                                               indent=1))
-    plot(rows, out, load(args.map).name, args.robots_per_process)
+    plot(rows, out, wmap.name, args.robots_per_process)
     print(f"wrote {out}/perf.csv, perf.json, perf_robots.png, perf_map.png")
     return 0
 

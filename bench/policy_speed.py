@@ -20,7 +20,7 @@ from pathlib import Path
 
 from trigrid_agent.policy import SEARCH_POLICIES as POLICIES
 from trigrid_world import engine
-from trigrid_world.mapfile import MapError
+from trigrid_world.mapfile import MapError, load
 from trigrid_world.params import RunParams
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -37,7 +37,7 @@ def main() -> None:
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         try:
-            path = scaled_map(args.map, args.scale, Path(tmp))
+            path = scaled_map(load(args.map), args.scale, Path(tmp))
         except MapError as exc:
             ap.error(str(exc))
         print(f"{'policy':8s} {'seed':>4s} {'|T^|':>6s} {'steps':>6s} {'search':>6s} "

@@ -12,6 +12,7 @@ import pytest
 
 from conftest import ROOT, bench_module
 from trigrid_world import engine
+from trigrid_world.mapfile import load
 from trigrid_world.params import RunParams
 
 
@@ -25,7 +26,7 @@ def test_sized_maps_hold_about_the_asked_vertices(perf, tmp_path):
     robots, since its narrow doorways can keep T^ to the rooms two robots start in)."""
     for source in ("office", "apartment"):
         for want in (650, 2000):
-            path = perf.sized_map(source, want, tmp_path)
+            path = perf.sized_map(load(source), want, tmp_path)
             got = engine.run(RunParams(map=str(path), robots=12, seed=0, max_steps=80)).summary()
             assert abs(got["vertices"] - want) / want < 0.05, (source, got["vertices"])
 
@@ -34,9 +35,8 @@ def test_a_scaled_map_is_w_scaled_with_the_maps_grid_and_ranges(perf, tmp_path):
     """bench/policy_speed.py's office at 1.8 is the office's W times 1.8, nothing else."""
     from shapely import affinity
 
-    from trigrid_world.mapfile import load
-
-    office, scaled = load("office"), load(str(perf.scaled_map("office", 1.8, tmp_path)))
+    office = load("office")
+    scaled = load(str(perf.scaled_map(office, 1.8, tmp_path)))
     assert scaled.free.equals(affinity.scale(office.free, 1.8, 1.8, origin=(0.0, 0.0)))
     assert (scaled.side, scaled.sensing_range, scaled.comm_range) == (
         office.side, office.sensing_range, office.comm_range)
@@ -70,7 +70,7 @@ def test_perf_writes_the_table_csv_json_and_pictures(perf, tmp_path):
     # the radio bytes are the direct engine's own figure for that run
     d3 = next(x for x in rows if x["part"] == "direct" and x["robots"] == "3"
               and x["seed"] == "1")
-    path = perf.sized_map("office", 2000, tmp_path)
+    path = perf.sized_map(load("office"), 2000, tmp_path)
     s = engine.run(RunParams(map=str(path), robots=3, seed=1, max_steps=30)).summary()
     assert float(d3["radio_bytes_per_robot_step"]) == s["radio_bytes_per_robot_step"]
     assert int(d3["vertices"]) == s["vertices"]
