@@ -932,10 +932,10 @@ class World:
             self.consensus_steps = self.k
             self._starts = [self.positions[i] for i in sorted(self.live)]
             self._rebound = True  # its bound, once this step's visits are in
-        before = moved_vertices(old, self.vertices, new)
+        before = moved_vertices(old, self.vertices, new) if kind == "moved" else None
         self._set_vertices(new)
         self._rescore()
-        if kind == "moved" and before == self.vertices:
+        if before == self.vertices:
             return  # the same vertices under other labels (a grid a rounding apart)
         self.complete_step = self.patrol_end = None
         self._idle_sum, self._idle_worst, self._idle_steps = 0.0, 0, 0
