@@ -126,9 +126,15 @@ def test_robots_on_two_other_hosts_search_as_on_one(hosts, tmp_path):
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
         stdout, stderr = world.communicate(timeout=400)
         assert world.returncode == 0, stderr
-        for p in agents:
-            p.wait(timeout=60)
-            assert p.returncode == 0, p.stderr.read() if p.stderr else ""
+        for h, p in zip("ab", agents, strict=True):
+            try:
+                _, err = p.communicate(timeout=60)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                _, err = p.communicate(timeout=30)
+                pytest.fail(f"robots on host {h} still ran 60 s after the world's exit 0:\n"
+                            f"{err}\nthe world's log:\n{stderr}")
+            assert p.returncode == 0, err
     finally:
         for p in [world, *agents]:
             if p.poll() is None:

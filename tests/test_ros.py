@@ -243,3 +243,57 @@ def test_separate_processes_match_in_process_and_direct(tmp_path, policy):
     check_against_direct(out, RunParams(map="corridors", robots=5, seed=2, policy=policy),
                          summary)
     assert "search" in r.stdout and "complete: True" in r.stdout
+
+
+LISTENER = """
+import rclpy
+from trigrid_agent import topics
+from trigrid_msgs.msg import Observation
+rclpy.init()
+node = rclpy.create_node("listener")
+node.create_subscription(Observation, topics.observation(1), lambda _: None, topics.STEP_QOS)
+print("up", flush=True)
+rclpy.spin(node)
+"""
+
+
+def test_the_world_waits_for_the_end_to_be_heard_a_bounded_time(ros_context, tmp_path):
+    """The last observation says the run is over; the world waits until each live robot's
+    reader acknowledged it (else a robot that missed it learns the end only when discovery
+    drops the world, and exits 1), but a reader that never answers costs FINISH_ACK_S."""
+    import signal
+
+    from rclpy.executors import SingleThreadedExecutor
+
+    from trigrid_msgs import msg as tm
+    from trigrid_world import world_node
+
+    world = WorldNode(RunParams(map="corridors", robots=2, seed=0), tmp_path / "run",
+                      context=ros_context)
+    pub = world._pubs[world_node.topics.observation(1, world.ns[1])]
+    listener = subprocess.Popen([sys.executable, "-c", LISTENER], stdout=subprocess.PIPE,
+                                text=True)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(world)
+    try:
+        assert listener.stdout is not None and listener.stdout.readline().strip() == "up"
+        deadline = time.monotonic() + 30
+        while pub.get_subscription_count() < 1:
+            assert time.monotonic() < deadline, "the listener never matched"
+            executor.spin_once(timeout_sec=0.05)
+        pub.publish(tm.Observation(step=1, robot_id=1))
+        assert world._await_acks([1])                   # heard: no wait beyond the ack
+        listener.send_signal(signal.SIGSTOP)            # matched, but answers nothing now
+        pub.publish(tm.Observation(step=2, robot_id=1, finished=True))
+        t0 = time.monotonic()
+        assert not world._await_acks([1])
+        waited = time.monotonic() - t0
+        assert world_node.FINISH_ACK_S - 0.1 < waited < world_node.FINISH_ACK_S + 1.0
+        assert world._await_acks([])                    # no live robot: nothing to wait for
+    finally:
+        listener.send_signal(signal.SIGCONT)
+        listener.kill()
+        listener.wait(timeout=10)
+        executor.shutdown()
+        world.close()
+        world.destroy_node()

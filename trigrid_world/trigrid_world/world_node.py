@@ -20,6 +20,7 @@ from pathlib import Path
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
@@ -50,6 +51,10 @@ from .world import World
 
 Progress = Callable[[World], None]
 REPLIES = 2  # messages a robot sends a step: its outbox and its state (which holds its move)
+# How long, at most, the world waits for the live robots to acknowledge that the run is over
+# before its participant goes: a robot that missed it would learn the end only once
+# discovery drops the world (its lease, 20 s by default), and exit 1 instead of 0.
+FINISH_ACK_S = 2.0
 
 
 def robot_namespaces(robot_ids: list[int], given: list[str] | None) -> dict[int, str]:
@@ -304,10 +309,25 @@ class WorldNode(Node):
                 self._send(topics.observation(i, self.ns[i]), tm.Observation(
                     header=convert.step_header(self.world.k, topics.odom_frame(i)),
                     step=self.world.k, robot_id=i, finished=True))
+            self._await_acks(sorted(self.world.live))
         self.bag.close()
         self._close_live()
         (self.out_dir / "summary.json").write_text(text + "\n")
         self.finished = True
+
+    def _await_acks(self, robots: list[int]) -> bool:
+        """Wait, FINISH_ACK_S at most in all, until these robots' readers acknowledged every
+        observation (the last one says the run is over): True if they all did. A lost robot
+        is not waited for; one that died since it last answered costs the wait."""
+        deadline = time.monotonic() + FINISH_ACK_S
+        for i in robots:
+            left = deadline - time.monotonic()
+            pub = self._pubs[topics.observation(i, self.ns[i])]
+            if left <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                self.get_logger().warning(f"robot {i} did not acknowledge the end of the run "
+                                          f"within {FINISH_ACK_S:g} s")
+                return False
+        return True
 
     def _close_live(self) -> None:
         if getattr(self, "live", None) is not None:
