@@ -195,6 +195,14 @@ def run_nodes(ros_context, tmp_path: Path, params: RunParams) -> None:
     """World and agents as nodes of one executor (the one `executors.make` gives), checked
     against the direct engine."""
     world = WorldNode(params, tmp_path, context=ros_context)
+    heard: list[tuple[list[int], bool]] = []
+    await_acks = world._await_acks
+
+    def spy(robots: list[int]) -> bool:
+        heard.append((robots, await_acks(robots)))
+        return heard[-1][1]
+
+    world._await_acks = spy  # type: ignore[method-assign]
     resolved = world.params
     agents = [AgentNode(i, context=ros_context, **agent_parameters(resolved))
               for i in world.world.robot_ids]
@@ -226,6 +234,8 @@ def run_nodes(ros_context, tmp_path: Path, params: RunParams) -> None:
     assert summary["complete"] and summary["bag"] == str(tmp_path / "bag")
     assert world.world.visited == world.world.vertices
     assert all(a.finished for a in agents), "agents are told the run is over"
+    # ... and the world made sure they heard it before it went: every live robot acknowledged
+    assert heard == [(sorted(world.world.live), True)]
     check_against_direct(tmp_path, params, summary)
 
 
