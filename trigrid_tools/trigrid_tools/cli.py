@@ -352,8 +352,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"trigrid {version()}")
     sub = parser.add_subparsers(dest="verb", required=True, parser_class=_Parser)
     run = sub.add_parser("run", help="run one search and record it",
-                         description="Run one search: stage 1 (grid consensus) then stage 2 "
-                         "(random search with the stop rule) on one map.")
+                         description="Run one search on one map: stage 1 (grid consensus), "
+                         "then stage 2, the --policy's search with the stop rule (eq. 5), a "
+                         "patrol without it (--mode patrol), or a search for hidden targets "
+                         "(--targets); recorded to an MCAP bag.")
     run.add_argument("--map", help="map YAML file (trigrid polygons or nav2 map_server), "
                      f"embedded map ({', '.join(embedded_maps())}), or topic:/map to take a "
                      "nav_msgs/OccupancyGrid from a running map_server; default paper_like")
