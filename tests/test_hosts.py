@@ -133,7 +133,7 @@ def test_robots_on_two_other_hosts_search_as_on_one(hosts, tmp_path):
                 p.kill()
                 _, err = p.communicate(timeout=30)
                 pytest.fail(f"robots on host {h} still ran 60 s after the world's exit 0:\n"
-                            f"{err}\nthe world's log:\n{stderr}")
+                            f"{err}\nthe run's stderr:\n{stderr}")
             assert p.returncode == 0, err
     finally:
         for p in [world, *agents]:

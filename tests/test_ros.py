@@ -5,6 +5,7 @@ the independent `rosbags` library reads in full.
 """
 
 import json
+import signal
 import subprocess
 import sys
 import time
@@ -17,7 +18,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from conftest import TRIGRID
-from trigrid_agent import executors
+from trigrid_agent import executors, topics
 from trigrid_agent.agent_node import AgentNode
 from trigrid_tools.bagfile import read
 from trigrid_tools.inspect import report
@@ -195,10 +196,10 @@ def run_nodes(ros_context, tmp_path: Path, params: RunParams) -> None:
     """World and agents as nodes of one executor (the one `executors.make` gives), checked
     against the direct engine."""
     world = WorldNode(params, tmp_path, context=ros_context)
-    heard: list[tuple[list[int], bool]] = []
+    heard: list[tuple[list[int], list[int]]] = []
     await_acks = world._await_acks
 
-    def spy(robots: list[int]) -> bool:
+    def spy(robots: list[int]) -> list[int]:
         heard.append((robots, await_acks(robots)))
         return heard[-1][1]
 
@@ -235,7 +236,7 @@ def run_nodes(ros_context, tmp_path: Path, params: RunParams) -> None:
     assert world.world.visited == world.world.vertices
     assert all(a.finished for a in agents), "agents are told the run is over"
     # ... and the world made sure they heard it before it went: every live robot acknowledged
-    assert heard == [(sorted(world.world.live), True)]
+    assert heard == [(sorted(world.world.live), [])]
     check_against_direct(tmp_path, params, summary)
 
 
@@ -256,12 +257,15 @@ def test_separate_processes_match_in_process_and_direct(tmp_path, policy):
 
 
 LISTENER = """
+import sys
 import rclpy
 from trigrid_agent import topics
 from trigrid_msgs.msg import Observation
 rclpy.init()
 node = rclpy.create_node("listener")
-node.create_subscription(Observation, topics.observation(1), lambda _: None, topics.STEP_QOS)
+for i in map(int, sys.argv[1:]):
+    node.create_subscription(Observation, topics.observation(i), lambda _: None,
+                             topics.STEP_QOS)
 print("up", flush=True)
 rclpy.spin(node)
 """
@@ -271,35 +275,34 @@ def test_the_world_waits_for_the_end_to_be_heard_a_bounded_time(ros_context, tmp
     """The last observation says the run is over; the world waits until each live robot's
     reader acknowledged it (else a robot that missed it learns the end only when discovery
     drops the world, and exits 1), but a reader that never answers costs FINISH_ACK_S."""
-    import signal
-
-    from rclpy.executors import SingleThreadedExecutor
-
     from trigrid_msgs import msg as tm
     from trigrid_world import world_node
 
     world = WorldNode(RunParams(map="corridors", robots=2, seed=0), tmp_path / "run",
                       context=ros_context)
-    pub = world._pubs[world_node.topics.observation(1, world.ns[1])]
-    listener = subprocess.Popen([sys.executable, "-c", LISTENER], stdout=subprocess.PIPE,
-                                text=True)
+    pubs = [world._pubs[topics.observation(i, world.ns[i])] for i in (1, 2)]
+    listener = subprocess.Popen([sys.executable, "-c", LISTENER, "1", "2"],
+                                stdout=subprocess.PIPE, text=True)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(world)
     try:
         assert listener.stdout is not None and listener.stdout.readline().strip() == "up"
         deadline = time.monotonic() + 30
-        while pub.get_subscription_count() < 1:
+        while any(p.get_subscription_count() < 1 for p in pubs):
             assert time.monotonic() < deadline, "the listener never matched"
             executor.spin_once(timeout_sec=0.05)
-        pub.publish(tm.Observation(step=1, robot_id=1))
-        assert world._await_acks([1])                   # heard: no wait beyond the ack
+        for i, pub in enumerate(pubs, 1):
+            pub.publish(tm.Observation(step=1, robot_id=i))
+        assert world._await_acks([1, 2]) == []          # heard: no wait beyond the acks
         listener.send_signal(signal.SIGSTOP)            # matched, but answers nothing now
-        pub.publish(tm.Observation(step=2, robot_id=1, finished=True))
+        for i, pub in enumerate(pubs, 1):
+            pub.publish(tm.Observation(step=2, robot_id=i, finished=True))
         t0 = time.monotonic()
-        assert not world._await_acks([1])
+        # the first robot's silence spends the time; the second is still checked
+        assert world._await_acks([1, 2]) == [1, 2]
         waited = time.monotonic() - t0
         assert world_node.FINISH_ACK_S - 0.1 < waited < world_node.FINISH_ACK_S + 1.0
-        assert world._await_acks([])                    # no live robot: nothing to wait for
+        assert world._await_acks([]) == []              # no live robot: nothing to wait for
     finally:
         listener.send_signal(signal.SIGCONT)
         listener.kill()

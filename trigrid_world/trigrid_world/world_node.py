@@ -315,19 +315,22 @@ class WorldNode(Node):
         (self.out_dir / "summary.json").write_text(text + "\n")
         self.finished = True
 
-    def _await_acks(self, robots: list[int]) -> bool:
+    def _await_acks(self, robots: list[int]) -> list[int]:
         """Wait, FINISH_ACK_S at most in all, until these robots' readers acknowledged every
-        observation (the last one says the run is over): True if they all did. A lost robot
-        is not waited for; one that died since it last answered costs the wait."""
+        observation (the last one says the run is over): the robots that did not. Every robot
+        is checked, once the time is spent without waiting, so one that died since it last
+        answered costs the wait but does not keep the others from being checked."""
         deadline = time.monotonic() + FINISH_ACK_S
+        missing = []
         for i in robots:
-            left = deadline - time.monotonic()
+            left = max(0.0, deadline - time.monotonic())
             pub = self._pubs[topics.observation(i, self.ns[i])]
-            if left <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
-                self.get_logger().warning(f"robot {i} did not acknowledge the end of the run "
-                                          f"within {FINISH_ACK_S:g} s")
-                return False
-        return True
+            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                missing.append(i)
+        if missing:
+            self.get_logger().warning(f"robots {missing} did not acknowledge the end of the "
+                                      f"run within {FINISH_ACK_S:g} s")
+        return missing
 
     def _close_live(self) -> None:
         if getattr(self, "live", None) is not None:
