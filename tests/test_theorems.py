@@ -19,6 +19,7 @@ def test_random_map_consensus_then_complete_search(case, policy):
     s = world.summary()
     assert s["complete"], (s["end_reason"], world.wmap.text)
     assert world.visited == world.vertices
+    assert s["search_steps"] >= s["lower_bound"]  # a bound no run beats
     ref = world.reference
     for i in world.robot_ids:
         assert heading_difference(world._world_grid(i).theta, ref.theta) < 1e-4

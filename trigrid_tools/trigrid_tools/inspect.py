@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from trigrid_world.world import bound_left, lb_ratio, lower_bound, vertex_distances
+from trigrid_world.world import bound_left, lb_ratio, vertex_distances
 
 from .bagfile import BagRun, read
 
@@ -17,20 +17,19 @@ COVERAGE_MARKS = (0.25, 0.5, 0.75, 0.9, 1.0)
 
 
 def bound(run: BagRun) -> dict:
-    """lower_bound and farthest_vertex (e) from the bag: T^ rebuilt on the common grid from
-    the live robots' positions at the consensus step, as the world built it (for a team
-    that agreed again on another lattice, over the part of T^ not visited by then)."""
+    """lower_bound and farthest_vertex (e) from the bag, as the world works them out: T^
+    rebuilt on the common grid from the live robots' positions at the consensus step, and
+    the bound over the part of T^ not visited by then (robots that entered stage 2 before
+    the last one did had searched it already, and so had a team that agreed again on
+    another lattice)."""
     wmap = run.world_map()
     team = run.consensus_team(wmap)
-    if team is None:
+    if team is None or run.consensus_step is None:
         return {"lower_bound": None, "farthest_vertex": None}
     ref, live = team
     dist = vertex_distances(wmap, ref, live)
-    if run.agreed_again and run.consensus_step is not None:
-        lb, far = bound_left(dist, run.visited_by(ref, dist, run.consensus_step), len(live))
-        return {"lower_bound": lb, "farthest_vertex": far}
-    far = max(dist.values(), default=0)
-    return {"lower_bound": lower_bound(len(dist), len(live), far), "farthest_vertex": far}
+    lb, far = bound_left(dist, run.visited_by(ref, dist, run.consensus_step), len(live))
+    return {"lower_bound": lb, "farthest_vertex": far}
 
 
 def radio(run: BagRun) -> dict:

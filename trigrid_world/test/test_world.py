@@ -320,6 +320,39 @@ def test_t_hat_as_labels_of_another_grid_is_each_vertex_standing_on_it():
     assert kinds >= {(False, True), (True, True)}  # some mapped whole, some only in part
 
 
+def test_visits_before_the_team_agrees_count_and_the_bound_is_over_what_was_left():
+    """Robots enter stage 2 one by one (a group cut off freezes its grid early, and the
+    team takes it later): a robot that searched T^ before the last one agreed has visited
+    part of it, and the bound is max(ceil(U/n), e_U) over the U vertices left then, not
+    the formula for a T^ of which only the robots' own vertices are visited, which a team
+    that had searched most of T^ beforehand would beat."""
+    from trigrid_agent.messages import SEARCH
+    from trigrid_world.world import bound_left, lower_bound, vertex_distances
+
+    wmap = parse(BOX)
+    w = World(wmap, WorldConfig(robots=2, seed=0, frames="shared"))
+    a = Grid(0.0, 1.0, 1.0, 1.0)
+
+    def step(p1, stage2, p2):
+        w.advance({1: StepReply((), RobotStatus(w.k, 1, SEARCH, False, a.theta, a.qx, a.qy,
+                                                *p1)),
+                   2: StepReply((), RobotStatus(w.k, 2, stage2, False, a.theta, a.qx, a.qy,
+                                                *p2))})
+
+    walk = [(x, 1.0) for x in range(1, 10)]  # robot 1 sweeps the bottom row alone
+    for p in walk:
+        step(p, CONSENSUS, (2.5, 1.0 + math.sqrt(3) / 2))
+        assert w.consensus_steps is None
+    agreed = w.k + 1  # the step the world is about to score
+    step((9.0, 1.0), SEARCH, (2.5, 1.0 + math.sqrt(3) / 2))
+    starts = [(9.0, 1.0), (2.5, 1.0 + math.sqrt(3) / 2)]
+    assert w.consensus_steps == agreed and w.positions == dict(enumerate(starts, 1))
+    assert w.visited == {a.label(p) for p in walk + starts[1:]}
+    dist = vertex_distances(wmap, a, starts)
+    assert (w.lower_bound, w.farthest) == bound_left(dist, w.visited, 2)
+    assert w.lower_bound < lower_bound(len(dist), 2, max(dist.values()))
+
+
 def test_t_hat_follows_the_team_to_another_grid_and_scores_its_visits_again():
     """A team that takes another grid after T^ was built (a robot lost in stage 1 came back
     on a grid of a lower origin) gets T^ rebuilt on it once every live robot stands on it:

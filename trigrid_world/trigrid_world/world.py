@@ -256,10 +256,12 @@ def lower_bound(vertices: int, robots: int, farthest: int) -> int:
 
 def bound_left(dist: dict[Label, int], visited: Collection[Label], robots: int
                ) -> tuple[int, int]:
-    """(lower bound, e) for a team that agreed on T^ with part of it visited already (it
-    moved to another lattice, where some of its robots had searched): max(ceil(U / n), e_U)
-    over the U vertices still unvisited, e_U the farthest of them. lower_bound() is this
-    for a T^ of which only the robots' own vertices are visited."""
+    """(lower bound, e) for a team that agreed on T^ with part of it visited already:
+    max(ceil(U / n), e_U) over the U vertices still unvisited, e_U the farthest of them.
+    The world's bound: robots that entered stage 2 before the last did searched T^
+    already (a few steps early in most runs, scores of steps when part of the team froze
+    its grid first), and so had a team that moved to another lattice. lower_bound() is
+    this for a T^ of which only the robots' own vertices are visited."""
     left = [d for lb, d in dist.items() if lb not in visited]
     far = max(left, default=0)
     return max(-(-len(left) // robots), far), far
@@ -776,6 +778,10 @@ class World:
         if self.consensus_steps is None and self._agreed():
             self.consensus_steps = self.k
             self._build_vertex_set()
+            # Robots enter stage 2 one by one, and a group that froze its grid early (cut
+            # off, or on a lattice the team adopted later) searches before all agree: what
+            # it visited on T^ counts, so the bound is over what was left (bound_left).
+            self._rebound = True
         elif self._regrid_due and self.reference is not None:
             self._follow_team()
         self._regrid_due = False
@@ -804,8 +810,7 @@ class World:
             self._pending_visits.clear()
             if self._rebound:
                 self._rebound = False
-                self.lower_bound, self.farthest = bound_left(self._dist, self.visited,
-                                                             len(self._starts))
+                self._bound()
             if self.complete_step is None and self.visited >= self.vertices:
                 self.complete_step = self.k
                 if self.config.mode != "patrol":
@@ -935,6 +940,8 @@ class World:
         before = moved_vertices(old, self.vertices, new) if kind == "moved" else None
         self._set_vertices(new)
         self._rescore()
+        if kind == "moved":
+            self._bound()  # what was left at the agreement, on the moved T^
         if before == self.vertices:
             return  # the same vertices under other labels (a grid a rounding apart)
         self.complete_step = self.patrol_end = None
@@ -943,6 +950,15 @@ class World:
         self.events.setdefault(self.k, []).append(
             f"the team took another grid ({how}): T^ rebuilt on it, {len(self.vertices)} "
             f"vertices, {len(self.visited)} of them visited before")
+
+    def _bound(self) -> None:
+        """lower_bound and e over what T^ had left when the team agreed: the vertices stood
+        on by then (the agreement step's own moves included) are visited."""
+        assert self.reference is not None and self.consensus_steps is not None
+        ref, vertices, upto = self.reference, self.vertices, self.consensus_steps + 1
+        visited = {lb for p, (at, _) in self._first_at.items()
+                   if at <= upto and (lb := standing_on(ref, p)) in vertices}
+        self.lower_bound, self.farthest = bound_left(self._dist, visited, len(self._starts))
 
     def _rescore(self) -> None:
         """Every stage-2 visit so far, scored again on the new T^."""
