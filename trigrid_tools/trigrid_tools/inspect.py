@@ -115,8 +115,9 @@ def render(r: dict) -> str:
                      f"visited after {r['steps']} steps")
     if r["lower_bound"] is not None:
         ratio = f"; search / bound = {r['lb_ratio']:.2f}" if r["lb_ratio"] is not None else ""
-        lines.append(f"lower bound: {r['lower_bound']} steps (max of ceil((|T^| - n) / n) and "
-                     f"the farthest vertex, {r['farthest_vertex']} steps away){ratio}")
+        lines.append(f"lower bound: {r['lower_bound']} steps (max of ceil(U / n) over the U "
+                     "vertices of T^ unvisited when the team agreed, and the farthest of them, "
+                     f"{r['farthest_vertex']} steps away){ratio}")
     marks = ", ".join(f"{m} at k={k}" for m, k in r["coverage_reached_at"].items() if k)
     lines.append(f"coverage: {marks or 'none'}")
     lines.append("robot  path [m]  first visits  lost")

@@ -390,14 +390,19 @@ def test_t_hat_follows_the_team_to_another_grid_and_scores_its_visits_again():
     assert "another lattice" in w.events[3][0]
     n = len(w.vertices)
 
+    up = 1.5 + math.sqrt(3) / 2
+    step((b, (1.0, up)), (b, (3.5, 1.5)))  # both search on: visits after the agreement
     c = Grid(0.0, 2.5 - 1e-6, 1.5, 1.0)   # b moved: its vertices on x = 0 leave W
-    step((c, (1.5, 1.5)), (c, (2.5, 1.5)))
+    step((c, (1.0, up)), (c, (3.5, 1.5)))
     assert (w.consensus_steps, w.reference) == (3, c)
     assert len(w.vertices) < n and w.vertices == vertex_set(wmap, c, starts)
-    assert w.visited == {c.label((1.5, 1.5)), c.label((2.5, 1.5))}
-    assert "T^'s lattice, moved" in w.events[4][0]
+    assert w.visited == {c.label(p) for p in ((1.5, 1.5), (2.5, 1.5), (1.0, up), (3.5, 1.5))}
+    assert "T^'s lattice, moved" in w.events[5][0]
+    # the bound is still over what T^ had left at the agreement, now on the moved grid
+    assert (w.lower_bound, w.farthest) == bound_left(
+        vertex_distances(wmap, c, starts), {c.label((1.5, 1.5)), c.label((2.5, 1.5))}, 2)
 
     d = Grid(0.0, 2.5 - 1e-6, 1.5 + 1e-7, 1.0)  # a rounding's worth: the same vertices
-    step((d, (1.5, 1.5)), (d, (2.5, 1.5)))
+    step((d, (1.0, up)), (d, (3.5, 1.5)))
     assert (w.consensus_steps, w.reference) == (3, d)
-    assert len(w.vertices) == len(vertex_set(wmap, c, starts)) and 5 not in w.events
+    assert len(w.vertices) == len(vertex_set(wmap, c, starts)) and 6 not in w.events

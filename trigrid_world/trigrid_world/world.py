@@ -953,9 +953,10 @@ class World:
 
     def _bound(self) -> None:
         """lower_bound and e over what T^ had left when the team agreed: the vertices stood
-        on by then (the agreement step's own moves included) are visited."""
+        on by then (the moves that led to the agreement included: a visit's step is the step
+        the robot arrived, the one its arrival is scored in) are visited."""
         assert self.reference is not None and self.consensus_steps is not None
-        ref, vertices, upto = self.reference, self.vertices, self.consensus_steps + 1
+        ref, vertices, upto = self.reference, self.vertices, self.consensus_steps
         visited = {lb for p, (at, _) in self._first_at.items()
                    if at <= upto and (lb := standing_on(ref, p)) in vertices}
         self.lower_bound, self.farthest = bound_left(self._dist, visited, len(self._starts))
