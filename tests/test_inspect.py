@@ -69,7 +69,8 @@ def test_the_bound_is_the_worlds_bound_on_several_runs(tmp_path):
         summary = json.loads((out / "summary.json").read_text())
         assert summary["lower_bound"] is not None
         got = bound(read(out / "bag"))
-        assert got == {k: summary[k] for k in ("lower_bound", "farthest_vertex")}, map_name
+        assert got == {k: summary[k] for k in ("lower_bound", "farthest_vertex",
+                                               "visited_at_agreement")}, map_name
 
 
 def test_inspect_cli_text_json_and_pictures(direct_run, tmp_path):
@@ -198,7 +199,7 @@ def test_a_team_that_took_another_lattice_completes_and_inspect_follows(tmp_path
     run.summary = None
     rep = report(run)
     for key in ("consensus_steps", "search_steps", "lower_bound", "farthest_vertex", "lb_ratio",
-                "vertices", "complete"):
+                "visited_at_agreement", "vertices", "complete"):
         assert rep[key] == s[key], key
     if p.mode == "patrol":
         idle = run.idleness(run.world_map())

@@ -25,11 +25,12 @@ def bound(run: BagRun) -> dict:
     wmap = run.world_map()
     team = run.consensus_team(wmap)
     if team is None or run.consensus_step is None:
-        return {"lower_bound": None, "farthest_vertex": None}
+        return {"lower_bound": None, "farthest_vertex": None, "visited_at_agreement": None}
     ref, live = team
     dist = vertex_distances(wmap, ref, live)
-    lb, far = bound_left(dist, run.visited_by(ref, dist, run.consensus_step), len(live))
-    return {"lower_bound": lb, "farthest_vertex": far}
+    visited = run.visited_by(ref, dist, run.consensus_step)
+    lb, far = bound_left(dist, visited, len(live))
+    return {"lower_bound": lb, "farthest_vertex": far, "visited_at_agreement": len(visited)}
 
 
 def radio(run: BagRun) -> dict:
@@ -81,6 +82,7 @@ def report(run: BagRun) -> dict:
         "search_steps": search,
         "lower_bound": lb["lower_bound"],
         "farthest_vertex": lb["farthest_vertex"],
+        "visited_at_agreement": lb["visited_at_agreement"],
         "lb_ratio": lb_ratio(search, lb["lower_bound"]),
         "complete": kc is not None,
         "vertices": last.vertices if last else 0,
@@ -115,9 +117,10 @@ def render(r: dict) -> str:
                      f"visited after {r['steps']} steps")
     if r["lower_bound"] is not None:
         ratio = f"; search / bound = {r['lb_ratio']:.2f}" if r["lb_ratio"] is not None else ""
-        lines.append(f"lower bound: {r['lower_bound']} steps (max of ceil(U / n) over the U "
-                     "vertices of T^ unvisited when the team agreed, and the farthest of them, "
-                     f"{r['farthest_vertex']} steps away){ratio}")
+        left = r["vertices"] - r["visited_at_agreement"]
+        lines.append(f"lower bound: {r['lower_bound']} steps (max of ceil(U / n) over the U = "
+                     f"{left} vertices of T^ unvisited when the team agreed, and the farthest "
+                     f"of them, {r['farthest_vertex']} steps away){ratio}")
     marks = ", ".join(f"{m} at k={k}" for m, k in r["coverage_reached_at"].items() if k)
     lines.append(f"coverage: {marks or 'none'}")
     lines.append("robot  path [m]  first visits  lost")

@@ -351,6 +351,7 @@ def test_visits_before_the_team_agrees_count_and_the_bound_is_over_what_was_left
     dist = vertex_distances(wmap, a, starts)
     assert (w.lower_bound, w.farthest) == bound_left(dist, w.visited, 2)
     assert w.lower_bound < lower_bound(len(dist), 2, max(dist.values()))
+    assert w.summary()["visited_at_agreement"] == len(walk) + 1
 
 
 def test_t_hat_follows_the_team_to_another_grid_and_scores_its_visits_again():

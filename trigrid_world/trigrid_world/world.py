@@ -392,6 +392,7 @@ class World:
         self.vertices: set[Label] = set()         # T^
         self.farthest = 0                         # e: grid steps from the team to T^'s far end
         self.lower_bound: int | None = None       # no search can take fewer steps
+        self.visited_at_agreement: int | None = None  # vertices of T^ visited by then
         self.search_starts: list[Label] = []      # the live robots' vertices of T^ then
         self._starts: list[XY] = []               # ... and where they stood
         self._regrid_due = False                  # a grid, stage or the live set changed
@@ -960,6 +961,7 @@ class World:
         visited = {lb for p, (at, _) in self._first_at.items()
                    if at <= upto and (lb := standing_on(ref, p)) in vertices}
         self.lower_bound, self.farthest = bound_left(self._dist, visited, len(self._starts))
+        self.visited_at_agreement = len(visited)
 
     def _rescore(self) -> None:
         """Every stage-2 visit so far, scored again on the new T^."""
@@ -1059,6 +1061,7 @@ class World:
             "search_steps": search,
             "lower_bound": self.lower_bound,
             "farthest_vertex": self.farthest if self.lower_bound is not None else None,
+            "visited_at_agreement": self.visited_at_agreement,
             "lb_ratio": lb_ratio(search, self.lower_bound),
             "steps": self.k,
             "complete": complete,
