@@ -259,9 +259,9 @@ def bound_left(dist: dict[Label, int], visited: Collection[Label], robots: int
     """(lower bound, e) for a team that agreed on T^ with part of it visited already:
     max(ceil(U / n), e_U) over the U vertices still unvisited, e_U the farthest of them.
     The world's bound: robots that entered stage 2 before the last did searched T^
-    already (a few steps early in most runs, scores of steps when part of the team froze
-    its grid first), and so had a team that moved to another lattice. lower_bound() is
-    this for a T^ of which only the robots' own vertices are visited."""
+    already (a few steps early in most runs, scores of steps when a few robots froze a
+    lattice of their own), and so had a team that moved to another lattice. lower_bound()
+    is this for a T^ of which only the robots' own vertices are visited."""
     left = [d for lb, d in dist.items() if lb not in visited]
     far = max(left, default=0)
     return max(-(-len(left) // robots), far), far
@@ -779,9 +779,10 @@ class World:
         if self.consensus_steps is None and self._agreed():
             self.consensus_steps = self.k
             self._build_vertex_set()
-            # Robots enter stage 2 one by one, and a group that froze its grid early (cut
-            # off, or on a lattice the team adopted later) searches before all agree: what
-            # it visited on T^ counts, so the bound is over what was left (bound_left).
+            # Robots enter stage 2 one by one, and robots cut off in stage 1 can freeze a
+            # lattice of their own: the team is on one grid only once they met the rest and
+            # took its grid, and the rest searched T^ meanwhile. Those visits count, so the
+            # bound is over what was left (bound_left).
             self._rebound = True
         elif self._regrid_due and self.reference is not None:
             self._follow_team()
