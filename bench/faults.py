@@ -93,7 +93,7 @@ def signal_trial(sig: int) -> bool:
 
 
 AGREE = ("consensus_steps", "search_steps", "lower_bound", "farthest_vertex", "lb_ratio",
-         "vertices", "complete")
+         "visited_at_agreement", "vertices", "complete")
 
 
 def rejoin_plan(rng: np.random.Generator) -> tuple[dict, dict[int, list[tuple[str, int]]]]:
