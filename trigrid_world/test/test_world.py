@@ -354,6 +354,36 @@ def test_visits_before_the_team_agrees_count_and_the_bound_is_over_what_was_left
     assert w.summary()["visited_at_agreement"] == len(walk) + 1
 
 
+def test_random_targets_are_hidden_where_no_robot_has_been_when_the_team_agrees():
+    """A robot that searched before the team agreed saw no target where it went (there were
+    none yet): one hidden there would be found only by a robot passing again, and the
+    search could end without it. So the targets go on T^'s unvisited vertices."""
+    from trigrid_agent.messages import SEARCH
+    from trigrid_world.world import vertex_set
+
+    wmap = parse(BOX)
+    a = Grid(0.0, 1.0, 1.0, 1.0)
+    starts = [(9.0, 1.0), (2.5, 1.0 + math.sqrt(3) / 2)]
+    walk = [(x, 1.0) for x in range(1, 10)]
+    unvisited = vertex_set(wmap, a, starts) - {a.label(p) for p in walk + starts}
+    for count in (len(unvisited), len(unvisited) + 3):
+        w = World(wmap, WorldConfig(robots=2, seed=0, frames="shared", targets=count))
+
+        def step(p1, stage2, p2, w=w):
+            w.advance({1: StepReply((), RobotStatus(w.k, 1, SEARCH, False, a.theta, a.qx,
+                                                    a.qy, *p1)),
+                       2: StepReply((), RobotStatus(w.k, 2, stage2, False, a.theta, a.qx,
+                                                    a.qy, *p2))})
+
+        for p in walk:
+            step(p, CONSENSUS, starts[1])
+        assert not w.targets
+        step(starts[0], SEARCH, starts[1])
+        assert w.consensus_steps is not None
+        assert {a.label(t) for t in w.targets} == unvisited  # every one of them, and no other
+        assert bool(w.events) == (count > len(unvisited)), w.events
+
+
 def test_t_hat_follows_the_team_to_another_grid_and_scores_its_visits_again():
     """A team that takes another grid after T^ was built (a robot lost in stage 1 came back
     on a grid of a lower origin) gets T^ rebuilt on it once every live robot stands on it:

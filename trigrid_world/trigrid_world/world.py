@@ -398,6 +398,7 @@ class World:
         self._regrid_due = False                  # a grid, stage or the live set changed
         self._dist: dict[Label, int] = {}         # T^'s grid distances from _starts
         self._rebound = False                     # T^ came anew with visits in it
+        self._hide_due = False                    # random targets, once T^'s visits are in
         self.visited: set[Label] = set()
         self.visits: dict[int, set[Label]] = {i: set() for i in self.robot_ids}
         self.first_visits: dict[int, int] = {i: 0 for i in self.robot_ids}
@@ -784,6 +785,7 @@ class World:
             # took its grid, and the rest searched T^ meanwhile. Those visits count, so the
             # bound is over what was left (bound_left).
             self._rebound = True
+            self._hide_due = bool(self.config.targets and not self.wmap.targets)
         elif self._regrid_due and self.reference is not None:
             self._follow_team()
         self._regrid_due = False
@@ -813,6 +815,9 @@ class World:
             if self._rebound:
                 self._rebound = False
                 self._bound()
+            if self._hide_due:  # the first agreement: T^ is known, and what was visited
+                self._hide_due = False
+                self._hide_targets()
             if self.complete_step is None and self.visited >= self.vertices:
                 self.complete_step = self.k
                 if self.config.mode != "patrol":
@@ -901,18 +906,23 @@ class World:
         ref = self._world_grid(min(self.live))
         assert ref is not None
         self._set_vertices(ref)
-        if self.config.targets and not self.wmap.targets:
-            # hidden on vertices of T^, drawn from the seed; T^ bounds how many fit
-            rng = np.random.default_rng([self.config.seed, 0, 2])
-            pool = sorted(self.vertices)
-            picks = rng.choice(len(pool), size=min(self.config.targets, len(pool)),
-                               replace=False)
-            self.targets = [ref.vertex(pool[int(j)]) for j in sorted(picks)]
-            self.found = [None] * len(self.targets)
-            if len(self.targets) < self.config.targets:
-                self.events.setdefault(self.k, []).append(
-                    f"T^ holds {len(pool)} vertices: {len(pool)} targets hidden, "
-                    f"not {self.config.targets}")
+
+    def _hide_targets(self) -> None:
+        """Random targets, on vertices of T^ no robot has visited when the team agrees (once
+        the visits of the agreement step are in), drawn from the seed; the unvisited part of
+        T^ bounds how many fit. Robots that searched before the agreement (robots enter
+        stage 2 one by one) saw nothing where they went: a target hidden there afterwards
+        would be found only by a robot passing again, and the search ended without it."""
+        assert self.reference is not None
+        rng = np.random.default_rng([self.config.seed, 0, 2])
+        pool = sorted(self.vertices - self.visited)
+        picks = rng.choice(len(pool), size=min(self.config.targets, len(pool)), replace=False)
+        self.targets = [self.reference.vertex(pool[int(j)]) for j in sorted(picks)]
+        self.found = [None] * len(self.targets)
+        if len(self.targets) < self.config.targets:
+            self.events.setdefault(self.k, []).append(
+                f"{len(pool)} vertices of T^ unvisited when the team agreed: {len(pool)} "
+                f"targets hidden, not {self.config.targets}")
 
     def _set_vertices(self, ref: Grid) -> None:
         """T^ (with each vertex's grid distance from the robots, `_dist`), its lower bound and
