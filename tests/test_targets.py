@@ -116,6 +116,32 @@ def test_a_target_two_robots_reach_together_goes_to_the_lower_id():
     assert world.found == [(5, 2)]
 
 
+def test_the_visit_that_completes_the_search_finds_its_target():
+    """The last vertex of T^ to be visited may hold a target: the run ends complete at that
+    step, with the find in it (it was lost when the run ended before finds were scored)."""
+    from trigrid_agent.grid import Grid
+    from trigrid_agent.messages import RobotStatus, StepReply
+    from trigrid_world.mapfile import parse
+    from trigrid_world.world import World, WorldConfig
+
+    doc = {"name": "strip", "boundary": [[0, 0], [2.2, 0], [2.2, 1.3], [0, 1.3]],
+           "grid": {"side": 1.0}, "robots": {"sensing_range": 0.6, "comm_range": 2.0},
+           "start": [[0.5, 0.5]], "targets": [[1.5, 0.5]]}
+    world = World(parse(yaml.safe_dump(doc)), WorldConfig(robots=1, seed=0, frames="shared"))
+    g = Grid(0.0, 0.5, 0.5, 1.0)
+
+    def step(x, y):
+        world.advance({1: StepReply((), RobotStatus(world.k, 1, SEARCH, False, g.theta, g.qx,
+                                                    g.qy, x, y))})
+
+    step(0.5, 0.5)
+    assert world.consensus_steps is not None and len(world.vertices) == 2
+    assert world.found == [None]                       # 1 side away, rs 0.6
+    step(1.5, 0.5)
+    assert world.done and world.summary()["complete"]
+    assert world.found == [(world.k, 1)]
+
+
 def test_target_steps_for_the_sweep():
     s = {"consensus_steps": 10, "targets_known_step": 90,
          "targets": [{"found_step": 30}, {"found_step": 55}]}

@@ -821,7 +821,9 @@ class World:
             if self.complete_step is None and self.visited >= self.vertices:
                 self.complete_step = self.k
                 if self.config.mode != "patrol":
-                    self._end("complete")
+                    # the step's finds first: the visit that completes T^ may find a target
+                    if not (self.targets and self._score_targets()):
+                        self._end("complete")
                     return
                 n = max(1, len(self.live))
                 window = self.config.patrol_steps or 20 * math.ceil(len(self.vertices) / n)
