@@ -126,7 +126,7 @@ class BagRun:
             if not vertices:
                 vertices = vertex_set(wmap, out.grid, out.starts)
             if kind == "new":
-                out.starts, out.consensus_step, out.agreed_again = live, s.step, True
+                out.starts, out.consensus_step = live, s.step
             new = vertex_set(wmap, team, out.starts)
             if kind == "new" or moved_vertices(out.grid, vertices, team) != new:
                 out.since = s.step
@@ -164,11 +164,6 @@ class BagRun:
         if out.steps:
             out.per_vertex /= len(out.steps)
         return out
-
-    @property
-    def agreed_again(self) -> bool:
-        """The team moved to another lattice after T^ was first built, and agreed again."""
-        return self._team.agreed_again
 
     def visited_by(self, ref: Grid, vertices: Collection[Label], step: int) -> set[Label]:
         """The vertices of `vertices` a live stage-2 robot stood on up to `step`."""
@@ -213,7 +208,6 @@ class Team:
     starts: list[XY] = field(default_factory=list)
     consensus_step: int | None = None
     since: int | None = None
-    agreed_again: bool = False  # on another lattice than the first: some of T^ was visited
 
 
 def mcap_path(path: Path) -> Path:

@@ -327,7 +327,7 @@ def test_visits_before_the_team_agrees_count_and_the_bound_is_over_what_was_left
     the formula for a T^ of which only the robots' own vertices are visited, which a team
     that had searched most of T^ beforehand would beat."""
     from trigrid_agent.messages import SEARCH
-    from trigrid_world.world import bound_left, lower_bound, vertex_distances
+    from trigrid_world.world import bound_left, vertex_distances
 
     wmap = parse(BOX)
     w = World(wmap, WorldConfig(robots=2, seed=0, frames="shared"))
@@ -350,7 +350,8 @@ def test_visits_before_the_team_agrees_count_and_the_bound_is_over_what_was_left
     assert w.visited == {a.label(p) for p in walk + starts[1:]}
     dist = vertex_distances(wmap, a, starts)
     assert (w.lower_bound, w.farthest) == bound_left(dist, w.visited, 2)
-    assert w.lower_bound < lower_bound(len(dist), 2, max(dist.values()))
+    # the formula for nothing visited but the robots' own vertices, max(ceil((|T^|-n)/n), e)
+    assert w.lower_bound < max(-(-(len(dist) - 2) // 2), max(dist.values()))
     assert w.summary()["visited_at_agreement"] == len(walk) + 1
 
 

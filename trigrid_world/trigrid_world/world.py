@@ -248,20 +248,14 @@ def regrid(reference: Grid, team: Grid) -> str | None:
     return "moved" if same_lattice(reference, team, AGREED) else "new"
 
 
-def lower_bound(vertices: int, robots: int, farthest: int) -> int:
-    """No team finishes sooner: each robot first-visits at most one vertex a step, and the
-    farthest vertex is `farthest` steps from every robot. max(ceil((|T^| - n) / n), e)."""
-    return max(-(-(vertices - robots) // robots), farthest, 0)
-
-
 def bound_left(dist: dict[Label, int], visited: Collection[Label], robots: int
                ) -> tuple[int, int]:
     """(lower bound, e) for a team that agreed on T^ with part of it visited already:
     max(ceil(U / n), e_U) over the U vertices still unvisited, e_U the farthest of them.
     The world's bound: robots that entered stage 2 before the last did searched T^
     already (a few steps early in most runs, scores of steps when a few robots froze a
-    lattice of their own), and so had a team that moved to another lattice. lower_bound()
-    is this for a T^ of which only the robots' own vertices are visited."""
+    lattice of their own), and so had a team that moved to another lattice. For a T^ of
+    which only the robots' n own vertices are visited it is max(ceil((|T^| - n) / n), e)."""
     left = [d for lb, d in dist.items() if lb not in visited]
     far = max(left, default=0)
     return max(-(-len(left) // robots), far), far
@@ -927,16 +921,15 @@ class World:
                 f"targets hidden, not {self.config.targets}")
 
     def _set_vertices(self, ref: Grid) -> None:
-        """T^ (with each vertex's grid distance from the robots, `_dist`), its lower bound and
-        the robots' vertices in it, on grid `ref` from where the robots stood (_starts)."""
+        """T^ (with each vertex's grid distance from the robots, `_dist`) and the robots'
+        vertices in it, on grid `ref` from where the robots stood (_starts); its bound comes
+        once the step's visits are in (`_bound`)."""
         self.reference, self._standing = ref, {}
         self._sensed_shared, self._turns = {}, {}  # both keyed on the common grid's labels
         dist = self._dist = vertex_distances(self.wmap, ref, self._starts)
         self.vertices = set(dist)
         self.search_starts = [v for v in (standing_on(ref, p) for p in self._starts)
                               if v in dist]
-        self.farthest = max(dist.values(), default=0)
-        self.lower_bound = lower_bound(len(dist), len(self._starts), self.farthest)
 
     def _follow_team(self) -> None:
         """The team may stand on another grid than T^'s: a robot lost before the team had
