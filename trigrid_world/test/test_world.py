@@ -320,66 +320,62 @@ def test_t_hat_as_labels_of_another_grid_is_each_vertex_standing_on_it():
     assert kinds >= {(False, True), (True, True)}  # some mapped whole, some only in part
 
 
+def advance(w, *moves):
+    """One step of the world with robot i replying moves[i - 1] = (stage, grid, position)."""
+    w.advance({i: StepReply((), RobotStatus(w.k, i, stage, False, g.theta, g.qx, g.qy, *p))
+               for i, (stage, g, p) in enumerate(moves, start=1)})
+
+
+SWEPT = Grid(0.0, 1.0, 1.0, 1.0)
+SWEEP = [(x, 1.0) for x in range(1, 10)]               # robot 1's row, before the agreement
+SWEPT_STARTS = [(9.0, 1.0), (2.5, 1.0 + math.sqrt(3) / 2)]
+
+
+def sweep_then_agree(w) -> None:
+    """Robot 1 sweeps the bottom row in stage 2 while robot 2 is still in stage 1; then
+    robot 2 enters stage 2 on the same grid and the team agrees."""
+    from trigrid_agent.messages import SEARCH
+
+    for p in SWEEP:
+        advance(w, (SEARCH, SWEPT, p), (CONSENSUS, SWEPT, SWEPT_STARTS[1]))
+        assert w.consensus_steps is None and not w.targets
+    advance(w, (SEARCH, SWEPT, SWEPT_STARTS[0]), (SEARCH, SWEPT, SWEPT_STARTS[1]))
+
+
 def test_visits_before_the_team_agrees_count_and_the_bound_is_over_what_was_left():
     """Robots enter stage 2 one by one (a group cut off freezes its grid early, and the
     team takes it later): a robot that searched T^ before the last one agreed has visited
     part of it, and the bound is max(ceil(U/n), e_U) over the U vertices left then, not
     the formula for a T^ of which only the robots' own vertices are visited, which a team
     that had searched most of T^ beforehand would beat."""
-    from trigrid_agent.messages import SEARCH
     from trigrid_world.world import bound_left, vertex_distances
 
     wmap = parse(BOX)
     w = World(wmap, WorldConfig(robots=2, seed=0, frames="shared"))
-    a = Grid(0.0, 1.0, 1.0, 1.0)
-
-    def step(p1, stage2, p2):
-        w.advance({1: StepReply((), RobotStatus(w.k, 1, SEARCH, False, a.theta, a.qx, a.qy,
-                                                *p1)),
-                   2: StepReply((), RobotStatus(w.k, 2, stage2, False, a.theta, a.qx, a.qy,
-                                                *p2))})
-
-    walk = [(x, 1.0) for x in range(1, 10)]  # robot 1 sweeps the bottom row alone
-    for p in walk:
-        step(p, CONSENSUS, (2.5, 1.0 + math.sqrt(3) / 2))
-        assert w.consensus_steps is None
-    agreed = w.k + 1  # the step the world is about to score
-    step((9.0, 1.0), SEARCH, (2.5, 1.0 + math.sqrt(3) / 2))
-    starts = [(9.0, 1.0), (2.5, 1.0 + math.sqrt(3) / 2)]
+    agreed = w.k + len(SWEEP) + 1  # the step the world scores the agreement in
+    sweep_then_agree(w)
+    a, starts = SWEPT, SWEPT_STARTS
     assert w.consensus_steps == agreed and w.positions == dict(enumerate(starts, 1))
-    assert w.visited == {a.label(p) for p in walk + starts[1:]}
+    assert w.visited == {a.label(p) for p in SWEEP + starts[1:]}
     dist = vertex_distances(wmap, a, starts)
     assert (w.lower_bound, w.farthest) == bound_left(dist, w.visited, 2)
     # the formula for nothing visited but the robots' own vertices, max(ceil((|T^|-n)/n), e)
     assert w.lower_bound < max(-(-(len(dist) - 2) // 2), max(dist.values()))
-    assert w.summary()["visited_at_agreement"] == len(walk) + 1
+    assert w.summary()["visited_at_agreement"] == len(SWEEP) + 1
 
 
 def test_random_targets_are_hidden_where_no_robot_has_been_when_the_team_agrees():
     """A robot that searched before the team agreed saw no target where it went (there were
     none yet): one hidden there would be found only by a robot passing again, and the
     search could end without it. So the targets go on T^'s unvisited vertices."""
-    from trigrid_agent.messages import SEARCH
     from trigrid_world.world import vertex_set
 
     wmap = parse(BOX)
-    a = Grid(0.0, 1.0, 1.0, 1.0)
-    starts = [(9.0, 1.0), (2.5, 1.0 + math.sqrt(3) / 2)]
-    walk = [(x, 1.0) for x in range(1, 10)]
-    unvisited = vertex_set(wmap, a, starts) - {a.label(p) for p in walk + starts}
+    a = SWEPT
+    unvisited = vertex_set(wmap, a, SWEPT_STARTS) - {a.label(p) for p in SWEEP + SWEPT_STARTS}
     for count in (len(unvisited), len(unvisited) + 3):
         w = World(wmap, WorldConfig(robots=2, seed=0, frames="shared", targets=count))
-
-        def step(p1, stage2, p2, w=w):
-            w.advance({1: StepReply((), RobotStatus(w.k, 1, SEARCH, False, a.theta, a.qx,
-                                                    a.qy, *p1)),
-                       2: StepReply((), RobotStatus(w.k, 2, stage2, False, a.theta, a.qx,
-                                                    a.qy, *p2))})
-
-        for p in walk:
-            step(p, CONSENSUS, starts[1])
-        assert not w.targets
-        step(starts[0], SEARCH, starts[1])
+        sweep_then_agree(w)
         assert w.consensus_steps is not None
         assert {a.label(t) for t in w.targets} == unvisited  # every one of them, and no other
         assert bool(w.events) == (count > len(unvisited)), w.events
@@ -398,9 +394,7 @@ def test_t_hat_follows_the_team_to_another_grid_and_scores_its_visits_again():
     w = World(wmap, WorldConfig(robots=2, seed=0, frames="shared"))
 
     def step(*moves):
-        w.advance({i: StepReply((), RobotStatus(w.k, i, SEARCH, False, g.theta, g.qx, g.qy,
-                                                *p))
-                   for i, (g, p) in enumerate(moves, start=1)})
+        advance(w, *((SEARCH, g, p) for g, p in moves))
 
     a = Grid(0.0, 1.0, 1.0, 1.0)
     b = Grid(0.0, 2.5, 1.5, 1.0)          # another lattice: q is no vertex of a's
