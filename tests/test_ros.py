@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import reference_reader
 from rclpy.executors import SingleThreadedExecutor
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
@@ -254,6 +255,8 @@ def test_separate_processes_match_in_process_and_direct(tmp_path, policy):
     check_against_direct(out, RunParams(map="corridors", robots=5, seed=2, policy=policy),
                          summary)
     assert "search" in r.stdout and "complete: True" in r.stdout
+    # what five processes recorded, read as an outsider would
+    assert reference_reader.mismatches(reference_reader.read(out / "bag")) == []
 
 
 LISTENER = """
