@@ -193,10 +193,10 @@ def mismatches(rec: Recording) -> list[tuple[str, Any, Any]]:
     got, summary = recompute(rec), rec.summary
     out = [(k, got[k], summary.get(k)) for k in FIGURES if got.get(k) != summary.get(k)]
     if summary.get("mode") == "patrol":
-        if not math.isclose(got.get("idleness_average", math.nan),
-                            summary.get("idleness_average") or math.nan, abs_tol=1e-6):
-            out.append(("idleness_average", got.get("idleness_average"),
-                        summary.get("idleness_average")))
+        mine, theirs = got.get("idleness_average"), summary.get("idleness_average")
+        if (mine is None) != (theirs is None) or (
+                mine is not None and not math.isclose(mine, theirs, abs_tol=1e-6)):
+            out.append(("idleness_average", mine, theirs))
         if got.get("idleness_worst") != summary.get("idleness_worst"):
             out.append(("idleness_worst", got.get("idleness_worst"),
                         summary.get("idleness_worst")))
