@@ -40,6 +40,20 @@ def test_random_starts_are_in_free_space_and_connected():
         assert len(seen) == len(pts)
 
 
+def test_a_radio_that_reaches_everywhere_places_a_team_on_a_small_region():
+    """A disk of radius rc around a robot holds the region many times over: the starts are
+    drawn from the region's box (about 1 draw in 30,000 of such a disk lands in W here)."""
+    from shapely.geometry import Point
+
+    wmap = parse(BOX.replace("start: [[1,1],[2.5,1],[8,8]]\n", "")
+                 .replace("comm_range: 2.0", "comm_range: 1000.0"))
+    for seed in range(5):
+        pts = random_starts(wmap, 12, np.random.default_rng(seed))
+        assert len(pts) == 12 and all(wmap.free.covers(Point(p)) for p in pts)
+        assert min(math.dist(a, b) for a in pts for b in pts if a != b) >= 0.5
+    assert len(World(wmap, WorldConfig(robots=12, seed=3)).positions) == 12
+
+
 def test_neighbours_are_range_limited_and_in_the_private_frame():
     w = World(parse(BOX), WorldConfig(robots=3, seed=1))
     n1 = {n.id: n for n in w.neighbours_of(1)}

@@ -128,9 +128,14 @@ def random_starts(wmap: WorldMap, n: int, rng: np.random.Generator) -> list[XY]:
     """n points in W whose radio graph is connected (Assumption 2.3 at k = 0).
 
     Each new robot is drawn uniformly in the disk of radius rc around a random earlier one,
-    at least half a side from every other robot.
+    at least half a side from every other robot. A disk that holds the whole region (a radio
+    that reaches everywhere) is the region's bounding box, drawn from directly: the same
+    distribution over W, where drawing from the disk would land in W too rarely to place a
+    team (12 robots on a 10-by-10 region with rc = 1,000 m: about 1 draw in 30,000).
     """
     minx, miny, maxx, maxy = wmap.free.bounds
+    reach = wmap.comm_range * 0.95
+    everywhere = reach >= math.hypot(maxx - minx, maxy - miny)
     free = wmap.free
     pts: list[XY] = []
     for _ in range(100_000):
@@ -147,10 +152,13 @@ def random_starts(wmap: WorldMap, n: int, rng: np.random.Generator) -> list[XY]:
         if tries > 20_000 * n:
             raise MapError(f"could not place {n} robots within comm range of each other in W: "
                            "use fewer robots, a larger region or a larger comm_range")
-        c = pts[int(rng.integers(len(pts)))]
-        r = wmap.comm_range * 0.95 * math.sqrt(float(rng.uniform()))
-        a = float(rng.uniform(0.0, 2.0 * math.pi))
-        p = (c[0] + r * math.cos(a), c[1] + r * math.sin(a))
+        if everywhere:
+            p = (float(rng.uniform(minx, maxx)), float(rng.uniform(miny, maxy)))
+        else:
+            c = pts[int(rng.integers(len(pts)))]
+            r = reach * math.sqrt(float(rng.uniform()))
+            a = float(rng.uniform(0.0, 2.0 * math.pi))
+            p = (c[0] + r * math.cos(a), c[1] + r * math.sin(a))
         if not free.covers(Point(p)):
             continue
         if any(math.hypot(p[0] - o[0], p[1] - o[1]) < sep for o in pts):
