@@ -23,7 +23,9 @@ policy's lb_ratio any team would pay. `central`: a planner that knows nothing in
 everything any robot has sensed, at once, and moves every robot to its own frontier vertex
 (trigrid_tools/central.py, greedy). What lies between it and a policy is the price of
 knowing only what neighbours within rc said; what lies between it and `omniscient`, the
-price of finding the map by walking it.
+price of finding the map by walking it. `unlimited-radio`: `split` itself, from the same
+starts, with a radio that reaches every robot (stage 1 included); what lies between it and
+`split` is what the radio's range costs.
 
 An incomplete run (max_steps reached) counts as infinitely long in the medians, so a policy
 that fails often cannot look good; cells whose median is incomplete show as "inc.".
@@ -57,7 +59,8 @@ COLUMNS = ["map", "policy", "robots", "seed", "vertices", "consensus_steps", "se
 SKIPPED = "skipped: "  # end_reason of a team that cannot be placed on the map
 OMNISCIENT = "omniscient"  # the reference column: a plan that knows T^ (trigrid_tools.omniscient)
 CENTRAL = "central"  # and one that knows what any robot sensed, at once (trigrid_tools.central)
-YARDSTICKS = (CENTRAL, OMNISCIENT)
+UNLIMITED = "unlimited-radio"  # and split with a radio that reaches every robot
+YARDSTICKS = (CENTRAL, OMNISCIENT, UNLIMITED)
 
 
 # ------------------------------------------------------------------- maps
@@ -140,6 +143,8 @@ def yardstick(params: RunParams, which: str) -> dict:
     from trigrid_world import engine
     from trigrid_world.world import lb_ratio
 
+    if which == UNLIMITED:
+        return unlimited_radio(params)
     world, _ = engine.through_stage1(params)
     if not world.vertices:
         return {"complete": False, "end_reason": world.end_reason}
@@ -154,6 +159,21 @@ def yardstick(params: RunParams, which: str) -> dict:
     return {"vertices": len(world.vertices), "consensus_steps": world.consensus_steps,
             "search_steps": steps, "complete": True, "lower_bound": world.lower_bound,
             "lb_ratio": lb_ratio(steps, world.lower_bound), "end_reason": "reference"}
+
+
+def unlimited_radio(params: RunParams) -> dict:
+    """`split`'s run from the starts the map's rc gives (as every column's), but with a radio
+    that reaches every robot from every point of the map: robots hold no rc (they know only
+    what they hear), so the world's map alone changes, once the robots are placed."""
+    from dataclasses import replace
+
+    from trigrid_world import engine
+
+    world, robots = engine.build(replace(params, policy="split"))
+    minx, miny, maxx, maxy = world.wmap.free.bounds
+    world.wmap = world.wmap.with_params(
+        comm_range=world.wmap.comm_range + 2 * math.hypot(maxx - minx, maxy - miny))
+    return engine.drive(world, robots).summary()
 
 
 def run_all(tasks: list[tuple], csv_path: Path, jobs: int, quiet: bool) -> tuple[list[dict], int]:
@@ -236,7 +256,9 @@ def markdown(table: list[dict], policies: list[str], seeds: int) -> str:
              "is a plan that knows T^ and where every robot stands (one closed walk cut into "
              f"n pieces), what any team needs; `{CENTRAL}` knows only what the team has "
              "sensed so far, but all of it at once, and sends every robot to its own frontier "
-             "vertex (greedy), what a team that finds the map as it walks needs.",
+             "vertex (greedy), what a team that finds the map as it walks needs; "
+             f"`{UNLIMITED}` is `split` from the same starts with a radio that reaches every "
+             "robot: what the radio's range costs.",
              "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     keys = sorted({(c["map"], c["robots"]) for c in table},
                   key=lambda k: (list(dict.fromkeys(c["map"] for c in table)).index(k[0]), k[1]))
@@ -288,6 +310,9 @@ def picture(table: list[dict], maps: list[str], policies: list[str], path: Path)
                      dict(color="dimgray", ls="-.", marker="^",
                           label="central (knows what any robot sensed)")
                      if p == CENTRAL else
+                     dict(color="darkgray", ls="--", marker="v",
+                          label="split, a radio that reaches every robot")
+                     if p == UNLIMITED else
                      dict(color=plt.get_cmap("tab10")(j % 10), marker="o", label=p))
             ax.plot([c["robots"] for c in mine], ys, ms=3, **style)
         ax.axhline(1.0, color="black", lw=0.8, ls="--")

@@ -41,11 +41,12 @@ def test_a_small_bench_writes_its_tables_and_resumes(bench, tmp_path):
             "corridors,random-1", "--policies", "nearest", "--jobs", "2", "--quiet"]
     out = run_bench(argv)
     raw = read(tmp_path / "runs.csv")
-    # paper is the yardstick: run even though only nearest was asked for; central and
-    # omniscient always
+    # paper is the yardstick: run even though only nearest was asked for; central,
+    # omniscient and unlimited-radio always
     assert sorted((r["map"], r["policy"], r["seed"]) for r in raw) == sorted(
         (m, p, s) for m in ("corridors", "random-1")
-        for p in ("paper", "nearest", "central", "omniscient") for s in ("0", "1"))
+        for p in ("paper", "nearest", "central", "omniscient", "unlimited-radio")
+        for s in ("0", "1"))
     text = (tmp_path / "maps" / "random-1.yaml").read_text()
     assert text == bench.random_map_yaml("random-1") and parse(text, "random-1")
     for r in raw:
@@ -62,12 +63,23 @@ def test_a_small_bench_writes_its_tables_and_resumes(bench, tmp_path):
             assert int(r["search_steps"]) == plan and r["end_reason"] == "reference"
             assert int(r["lower_bound"]) == world.lower_bound <= plan
             continue
+        if r["policy"] == "unlimited-radio":
+            # split from the same starts, every robot within rc of every other from step 0
+            world, robots = engine.build(replace(params, policy="split"))
+            assert world.positions == engine.build(params)[0].positions
+            world.wmap = world.wmap.with_params(comm_range=1e4)
+            first = engine.step(world, robots)
+            assert all(len(o.neighbours) == 2 for o in first.observations.values())
+            s = engine.drive(world, robots).summary()
+            assert int(r["search_steps"]) == s["search_steps"] and s["complete"]
+            continue
         s = engine.run(replace(params, policy=r["policy"])).summary()
         assert int(r["search_steps"]) == s["search_steps"] and float(r["lb_ratio"]) == s["lb_ratio"]
     table = read(tmp_path / "policies.csv")
     assert [(c["map"], c["policy"]) for c in table] == [
-        (m, p) for m in ("corridors", "random-1") for p in ("nearest", "central", "omniscient")]
-    for c in table[::3]:
+        (m, p) for m in ("corridors", "random-1")
+        for p in ("nearest", "central", "omniscient", "unlimited-radio")]
+    for c in table[::4]:
         mine = [r for r in raw if r["map"] == c["map"]]
         steps = {p: sorted(int(r["search_steps"]) for r in mine if r["policy"] == p)
                  for p in ("paper", "nearest")}
@@ -79,10 +91,11 @@ def test_a_small_bench_writes_its_tables_and_resumes(bench, tmp_path):
     assert (tmp_path / "policies.png").stat().st_size > 10_000
     assert "omniscient lb_ratio" in md and "| omniscient |" in md
     assert "central lb_ratio" in md and "| central |" in md
-    assert "16 runs, 16 of them now" in out and md in out
+    assert "unlimited-radio lb_ratio" in md and "| unlimited-radio |" in md
+    assert "20 runs, 20 of them now" in out and md in out
     again = run_bench(argv)
     assert read(tmp_path / "runs.csv") == raw
-    assert "16 runs, 0 of them now" in again
+    assert "20 runs, 0 of them now" in again
 
 
 def test_incomplete_runs_count_as_infinitely_long(bench):
