@@ -5,7 +5,9 @@
 
 patrol    per map and patrol policy (random, conscientious, cycle), n = --robots, each seed
           one direct run over the default window (20 ceil(|T^|/n) steps after first
-          coverage): the median and range of the average and worst idleness per |T^|/n.
+          coverage): the median and range of the average and worst idleness per |T^|/n;
+          and a yardstick, unlimited-radio: cycle from the same starts with a radio that
+          reaches every robot (what the radio's range costs the patrol).
 targets   per map, search policy (paper, split) and n in --target-robots: the median stage-2
           steps until all --targets targets were found and until every robot knew, and the
           ratio of the first to the median complete search of the same seeds and policy.
@@ -28,21 +30,35 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 PATROL_POLICIES = ("random", "conscientious", "cycle")
+UNLIMITED = "unlimited-radio"  # cycle from the same starts, with a radio that reaches everyone
 TARGET_POLICIES = ("paper", "split")
 
 
-def _keyed(specs: dict[str, str], params: list, jobs: int, quiet: bool) -> list[dict]:
-    """One direct run per RunParams, each row tagged with its map's name."""
+def _keyed(specs: dict[str, str], params: list, jobs: int, quiet: bool,
+           one=None) -> list[dict]:
+    """One direct run per RunParams (by `one`, a sweep's run by default), each row tagged
+    with its map's name."""
     from trigrid_tools.sweep import one_run, run_pool
 
     names = {spec: name for name, spec in specs.items()}
-    rows = run_pool(partial(_tagged, one=partial(one_run, engine="direct")), params, jobs,
-                    len(params), 0, quiet)
+    rows = run_pool(partial(_tagged, one=one or partial(one_run, engine="direct")), params,
+                    jobs, len(params), 0, quiet)
     return [r | {"map": names[r.pop("spec")]} for r in rows]
 
 
 def _tagged(params, one) -> dict:
     return one(params) | {"spec": params.map, "mode": params.mode, "targets": params.targets}
+
+
+def unlimited_radio(params) -> dict:
+    """A patrol row of `cycle` with a radio that reaches every robot, from the starts the
+    map's rc gives (`engine.build`): what the radio's range costs the patrol."""
+    from trigrid_tools.sweep import COLUMNS
+    from trigrid_world import engine
+
+    s = engine.drive(*engine.build(params, unlimited_radio=True)).summary()
+    return {"robots": params.robots, "seed": params.seed, "policy": UNLIMITED,
+            **{k: s.get(k) for k in COLUMNS[3:]}}
 
 
 def _write(path: Path, rows: list[dict]) -> None:
@@ -62,7 +78,7 @@ def patrol_table(rows: list[dict], maps: list[str], n: int) -> str:
            "Hamiltonian cycle, 0.5 and 1.0)", "",
            "| map | policy | seeds | average | worst |", "|---|---|---:|---:|---:|"]
     for m in maps:
-        for p in PATROL_POLICIES:
+        for p in (*PATROL_POLICIES, UNLIMITED):
             sel = [r for r in rows if r["map"] == m and r["policy"] == p]
             avg, worst = _num(sel, "idleness_average_norm"), _num(sel, "idleness_worst_norm")
             if not avg:
@@ -129,6 +145,8 @@ def main(argv: list[str] | None = None) -> int:
         params = [RunParams(map=specs[m], robots=args.robots, seed=s, policy=p, mode="patrol")
                   for m in maps for p in PATROL_POLICIES for s in seeds]
         rows = _keyed(specs, params, args.jobs, args.quiet)
+        rows += _keyed(specs, [p for p in params if p.policy == "cycle"], args.jobs,
+                       args.quiet, one=unlimited_radio)
         _write(out / "patrol.csv", rows)
         md.append(patrol_table(rows, maps, args.robots))
     if args.skip != "targets":

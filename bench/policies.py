@@ -163,17 +163,13 @@ def yardstick(params: RunParams, which: str) -> dict:
 
 def unlimited_radio(params: RunParams) -> dict:
     """`split`'s run from the starts the map's rc gives (as every column's), but with a radio
-    that reaches every robot from every point of the map: robots hold no rc (they know only
-    what they hear), so the world's map alone changes, once the robots are placed."""
+    that reaches every robot from every point of the map (`engine.build`)."""
     from dataclasses import replace
 
     from trigrid_world import engine
 
-    world, robots = engine.build(replace(params, policy="split"))
-    minx, miny, maxx, maxy = world.wmap.free.bounds
-    world.wmap = world.wmap.with_params(
-        comm_range=world.wmap.comm_range + 2 * math.hypot(maxx - minx, maxy - miny))
-    return engine.drive(world, robots).summary()
+    return engine.drive(*engine.build(replace(params, policy="split"),
+                                      unlimited_radio=True)).summary()
 
 
 def run_all(tasks: list[tuple], csv_path: Path, jobs: int, quiet: bool) -> tuple[list[dict], int]:

@@ -19,9 +19,17 @@ def test_modes_bench_tables_are_the_medians_of_its_rows(tmp_path):
     md = (tmp_path / "modes.md").read_text()
     with (tmp_path / "patrol.csv").open() as fh:
         patrol = list(csv.DictReader(fh))
-    assert len(patrol) == 3 * 2 and {p["policy"] for p in patrol} == {
-        "random", "conscientious", "cycle"}
-    for policy in ("random", "conscientious", "cycle"):
+    assert len(patrol) == 4 * 2 and {p["policy"] for p in patrol} == {
+        "random", "conscientious", "cycle", "unlimited-radio"}
+    # the yardstick is cycle from the same starts with every robot heard: its own run
+    from trigrid_world import engine
+    from trigrid_world.params import RunParams
+    for seed in (0, 1):
+        params = RunParams(map="corridors", robots=3, seed=seed, policy="cycle", mode="patrol")
+        s = engine.drive(*engine.build(params, unlimited_radio=True)).summary()
+        row = next(p for p in patrol if p["policy"] == "unlimited-radio" and p["seed"] == str(seed))
+        assert float(row["idleness_worst_norm"]) == s["idleness_worst_norm"]
+    for policy in ("random", "conscientious", "cycle", "unlimited-radio"):
         avg = [float(p["idleness_average_norm"]) for p in patrol if p["policy"] == policy]
         assert f"| corridors | {policy} | 2 | {statistics.median(avg):.2f} " in md
     with (tmp_path / "targets.csv").open() as fh:

@@ -217,3 +217,17 @@ def test_a_robot_restarted_with_no_state_ends_on_the_teams_grid(seed, lost, back
     own = origins[1]
     assert origins == [0, own, team] and own > team and own >> 20 == 1
     assert own == origin_of(1, own & 0xFFFFF) and (own & 0xFFFFF) > back
+
+
+def test_an_unlimited_radio_keeps_the_starts_and_reaches_every_robot():
+    """The benches' yardstick: the team placed as the map's rc places it, then heard by every
+    robot from anywhere; with the map's radio the same robots hear only some of the team."""
+    params = RunParams(map="office", robots=12, seed=2, policy="split")
+    plain, _ = engine.build(params)
+    world, robots = engine.build(params, unlimited_radio=True)
+    assert world.positions == plain.positions and world.wmap.comm_range > 60
+    heard = [len(o.neighbours) for o in engine.step(world, robots).observations.values()]
+    assert heard == [11] * 12
+    assert min(len(plain.neighbours_of(i)) for i in plain.robot_ids) < 11
+    s = engine.drive(world, robots).summary()
+    assert s["complete"] and s["search_steps"] < engine.run(params).summary()["search_steps"]

@@ -7,6 +7,7 @@ run the ROS path gives for the same parameters; sweeps and tests use it for spee
 from __future__ import annotations
 
 import gc
+import math
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -30,9 +31,19 @@ class Exchange:
 StepHook = Callable[[World, Exchange], None]
 
 
-def build(params: RunParams) -> tuple[World, dict[int, Robot]]:
+def build(params: RunParams, unlimited_radio: bool = False) -> tuple[World, dict[int, Robot]]:
+    """The world and its robots, before the first step.
+
+    `unlimited_radio`: the team placed as the map's rc places it, then a radio that reaches
+    every robot from anywhere on the map, stage 1 included: the benches' yardstick of what
+    the range costs a policy. Robots hold no rc (they know only what they hear), so the
+    world's map alone changes."""
     wmap = params.world_map()
     world = World(wmap, params.world_config())
+    if unlimited_radio:
+        x0, y0, x1, y1 = wmap.free.bounds
+        world.wmap = wmap.with_params(
+            comm_range=wmap.comm_range + 2 * math.hypot(x1 - x0, y1 - y0))
     rparams = params.robot_params(wmap)
     robots = {i: Robot(i, rparams, params.seed) for i in world.robot_ids}
     return world, robots
