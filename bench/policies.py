@@ -15,7 +15,7 @@ starts for every policy: stage 1 does not depend on the policy) and writes, in -
     policies.png   per map, median lb_ratio against n, one line per policy
     maps/          the random maps' YAML, so the figures can be reproduced without this script
 
-Beside the policies, every table has two yardsticks that are not policies. `omniscient`:
+Beside the policies, every table has three yardsticks that are not policies. `omniscient`:
 the steps of a plan that knows T^ and every robot's vertex at the first stage-2 step and has
 no radio limit (trigrid_tools/omniscient.py: one closed walk cut into n pieces). The lower
 bound is out of reach even for it; how far above it that plan lands says how much of a
