@@ -53,12 +53,11 @@ def _tagged(params, one) -> dict:
 def unlimited_radio(params) -> dict:
     """A patrol row of `cycle` with a radio that reaches every robot, from the starts the
     map's rc gives (`engine.build`): what the radio's range costs the patrol."""
-    from trigrid_tools.sweep import COLUMNS
+    from trigrid_tools.sweep import summary_row
     from trigrid_world import engine
 
     s = engine.drive(*engine.build(params, unlimited_radio=True)).summary()
-    return {"robots": params.robots, "seed": params.seed, "policy": UNLIMITED,
-            **{k: s.get(k) for k in COLUMNS[3:]}}
+    return summary_row(params, s, UNLIMITED)
 
 
 def _write(path: Path, rows: list[dict]) -> None:

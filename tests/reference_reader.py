@@ -188,9 +188,8 @@ def _found(rec: Recording, x: float, y: float) -> tuple[int, int] | None:
     return None
 
 
-def mismatches(rec: Recording) -> list[tuple[str, Any, Any]]:
-    """(figure, recomputed, the summary's) for every figure of the run that differs."""
-    got, summary = recompute(rec), rec.summary
+def mismatches(got: dict[str, Any], summary: dict) -> list[tuple[str, Any, Any]]:
+    """(figure, recomputed, the summary's) for every figure `recompute` gave that differs."""
     out = [(k, got[k], summary.get(k)) for k in FIGURES if got.get(k) != summary.get(k)]
     if summary.get("mode") == "patrol":
         mine, theirs = got.get("idleness_average"), summary.get("idleness_average")

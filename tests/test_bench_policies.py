@@ -65,9 +65,8 @@ def test_a_small_bench_writes_its_tables_and_resumes(bench, tmp_path):
             continue
         if r["policy"] == "unlimited-radio":
             # split from the same starts, every robot within rc of every other from step 0
-            world, robots = engine.build(replace(params, policy="split"))
+            world, robots = engine.build(replace(params, policy="split"), unlimited_radio=True)
             assert world.positions == engine.build(params)[0].positions
-            world.wmap = world.wmap.with_params(comm_range=1e4)
             first = engine.step(world, robots)
             assert all(len(o.neighbours) == 2 for o in first.observations.values())
             s = engine.drive(world, robots).summary()

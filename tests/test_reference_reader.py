@@ -37,8 +37,8 @@ def test_an_outside_reader_recomputes_the_figures_from_the_bag(tmp_path, monkeyp
     assert r.returncode == 0, r.stderr
     summary = json.loads((out / "summary.json").read_text())
     rec = reference_reader.read(out / "bag")
-    assert reference_reader.mismatches(rec) == []
     got = reference_reader.recompute(rec)
+    assert reference_reader.mismatches(got, summary) == []
     if name == "searched-before-agreeing":
         assert summary["visited_at_agreement"] > summary["robots"]
     if name == "grids-a-rounding-apart":

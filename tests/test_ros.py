@@ -256,7 +256,8 @@ def test_separate_processes_match_in_process_and_direct(tmp_path, policy):
                          summary)
     assert "search" in r.stdout and "complete: True" in r.stdout
     # what five processes recorded, read as an outsider would
-    assert reference_reader.mismatches(reference_reader.read(out / "bag")) == []
+    got = reference_reader.recompute(reference_reader.read(out / "bag"))
+    assert reference_reader.mismatches(got, summary) == []
 
 
 LISTENER = """

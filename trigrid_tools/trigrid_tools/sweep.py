@@ -57,8 +57,14 @@ def one_run(params: RunParams, engine: str) -> dict:
             if r.returncode not in (0, 1) or not (out / "summary.json").exists():
                 raise SweepError(f"run failed: {r.stderr.strip().splitlines()[-1:]}")
             s = json.loads((out / "summary.json").read_text())
-    return {"robots": params.robots, "seed": params.seed, "policy": params.policy,
-            **{k: s.get(k) for k in COLUMNS[3:]}} | target_steps(s)
+    return summary_row(params, s)
+
+
+def summary_row(params: RunParams, summary: dict, policy: str | None = None) -> dict:
+    """A sweep row (COLUMNS) from a run's summary; `policy` names the row otherwise than the
+    run's own policy (a bench's yardstick)."""
+    return {"robots": params.robots, "seed": params.seed, "policy": policy or params.policy,
+            **{k: summary.get(k) for k in COLUMNS[3:]}} | target_steps(summary)
 
 
 def target_steps(summary: dict) -> dict:
